@@ -4,7 +4,7 @@
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use dem::core::grid::{pairs_within_brute_force, CellGrid};
-use dem::core::Vector;
+use dem::core::{Periodic, Vector};
 use glam::{DVec2, DVec3};
 
 /// Deterministic pseudo-random numbers in [0, 1) (SplitMix64).
@@ -33,7 +33,7 @@ fn bench_dim<V: Vector>(c: &mut Criterion, name: &str, make: impl Fn(usize) -> (
         group.bench_with_input(BenchmarkId::new("cell_grid", n), &n, |b, _| {
             let mut grid = CellGrid::new();
             b.iter(|| {
-                grid.build(&pts, 2.0 * 0.6 + 0.1);
+                grid.build(&pts, 2.0 * 0.6 + 0.1, &Periodic::NONE).unwrap();
                 grid.pairs_within(&pts, &radii, 0.1, &mut out);
                 out.len()
             })
@@ -41,7 +41,7 @@ fn bench_dim<V: Vector>(c: &mut Criterion, name: &str, make: impl Fn(usize) -> (
         if n <= 10_000 {
             group.bench_with_input(BenchmarkId::new("brute_force", n), &n, |b, _| {
                 b.iter(|| {
-                    pairs_within_brute_force(&pts, &radii, 0.1, &mut out);
+                    pairs_within_brute_force(&pts, &radii, 0.1, &Periodic::NONE, &mut out);
                     out.len()
                 })
             });

@@ -1,21 +1,21 @@
 //! Scenes shared by examples, benchmarks and tests, built through the public API only.
 
 use dem_contact::{ContactStage, Dashpot, LinearLaw, LinearParams, PairTable, WallDim};
-use dem_core::{InputError, ParticleDesc, Simulation, TimeStep, Vector, World, WorldConfig};
+use dem_core::{InputError, ParticleDesc, Periodic, Simulation, TimeStep, Vector, World, WorldConfig};
 
 /// The pack benchmark scene of `shared/peers` (LAMMPS `in.pack2d` / `in.pack3d`): unit
-/// particles (d = 1, m = 1) on a square or simple-cubic lattice of lateral spacing 0.999,
-/// each layer k at its exact static height under gravity above a floor:
+/// particles (d = 1, m = 1) on a square or simple-cubic lattice of lateral spacing a = 0.999,
+/// periodic along the lateral axes with period n a (positions (i + 1/2) a), each layer k at its
+/// exact static height under gravity above a floor at 0:
 /// h_k = 0.5 - n_v gp + k - gp (k (n_v - 1) - k (k - 1) / 2), gp = m g / k_n, with the linear
 /// law k_n = 2e5, k_t = 2/7 k_n, gamma_n = 100 (LAMMPS `gran/hooke/history`), mu = 0.5, g = 1,
-/// dt = 0.2 sqrt(m / k_n). The vertical axis is the last one (y in 2D, z in 3D).
+/// dt = 0.2 sqrt(m / k_n); the floor has the same law. The vertical axis is the last one (y in
+/// 2D, z in 3D). Lateral neighbours overlap by 0.001, so particle-particle contacts per
+/// particle are 6 - 2/n_z in 3D and 4 - 2/n_y in 2D, plus one floor contact per bottom
+/// particle.
 ///
-/// `counts` gives the number of particles along each axis (only the first `D::DIM` are used).
-/// Without periodic boundaries (yet), the lateral sides are frictionless-law walls placed so
-/// that the outermost particles overlap them by the lattice's own 0.001: every lateral
-/// contact, wall or particle, carries the same force and the pack is in equilibrium, with the
-/// same contacts per particle as the periodic scene (a wall standing in for the neighbour
-/// across the period). An axis with a single particle gets no side walls.
+/// `counts` gives the number of particles along each axis (only the first `D::DIM` are used);
+/// a lateral count must be at least 4 (a period of at least three interaction ranges).
 pub fn lattice_pack<D: WallDim>(
     counts: [usize; 3],
     track_energy: bool,
@@ -35,6 +35,11 @@ pub fn lattice_pack<D: WallDim>(
         ..WorldConfig::default()
     };
     let mut world = World::new(config)?;
+    let mut periodic = Periodic::NONE;
+    for (axis, &n) in counts[..up].iter().enumerate() {
+        periodic = periodic.with_axis(axis, 0.0, n as f64 * A)?;
+    }
+    world.set_periodic(periodic)?;
     let lateral: usize = counts[..up].iter().product();
     let mut descs = Vec::with_capacity(lateral * nv);
     for k in 0..nv {
@@ -44,7 +49,7 @@ pub fn lattice_pack<D: WallDim>(
             let mut x = D::Vector::ZERO;
             let mut rest = idx;
             for (axis, &n) in counts[..up].iter().enumerate() {
-                x.set(axis, (rest % n) as f64 * A + 0.5);
+                x.set(axis, ((rest % n) as f64 + 0.5) * A);
                 rest /= n;
             }
             x.set(up, h);
@@ -55,16 +60,37 @@ pub fn lattice_pack<D: WallDim>(
     let params = LinearParams::new(KN, 2.0 / 7.0 * KN, 0.5)?.with_normal_damping(Dashpot::MassProportional(100.0))?;
     let mut contacts = ContactStage::new(LinearLaw, PairTable::uniform(params));
     contacts.add_wall(D::half_space(D::Vector::ZERO, D::unit(up))?, 0)?;
-    for (axis, &n) in counts[..up].iter().enumerate().filter(|(_, &n)| n > 1) {
-        let overlap = 1.0 - A;
-        let mut lo = D::Vector::ZERO;
-        lo.set(axis, overlap);
-        let mut hi = D::Vector::ZERO;
-        hi.set(axis, (n as f64 - 1.0) * A + 1.0 - overlap);
-        contacts.add_wall(D::half_space(lo, D::unit(axis))?, 0)?;
-        contacts.add_wall(D::half_space(hi, -D::unit(axis))?, 0)?;
-    }
     Ok(Simulation::new(world, contacts))
+}
+
+/// Contacts of a [`lattice_pack`] as LAMMPS's census counts them.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct PackCensus {
+    /// Particle-particle contacts per particle, 2 N_pp / N (LAMMPS `compute contact/atom`).
+    pub per_particle: f64,
+    /// Particle-floor contacts.
+    pub floor: usize,
+}
+
+impl PackCensus {
+    /// The census of a pack: touching pairs at the last force evaluation.
+    pub fn of<D: WallDim>(sim: &Simulation<D, ContactStage<D, LinearLaw>>) -> Self {
+        let n = sim.world.particles().len().max(1);
+        PackCensus {
+            per_particle: 2.0 * sim.stages.particle_contacts().contact_count() as f64 / n as f64,
+            floor: sim.stages.wall_contacts().contact_count(),
+        }
+    }
+
+    /// The lattice's own census in `dim` dimensions: 2 dim - 2 / n_v per particle, and one
+    /// floor contact per bottom particle.
+    pub fn expected(counts: [usize; 3], dim: usize) -> Self {
+        let up = dim - 1;
+        PackCensus {
+            per_particle: 2.0 * dim as f64 - 2.0 / counts[up] as f64,
+            floor: counts[..up].iter().product(),
+        }
+    }
 }
 
 /// Wall indices of [`nine_disc`]: left, right, bottom, top.

@@ -1,29 +1,32 @@
 //! The cell grid finds exactly the pairs the O(n^2) reference finds, on thousands of random
 //! polydisperse configurations in 2D and 3D: size ratios up to 100, and centres snapped to a
-//! lattice whose spacing divides the cell size, so that many lie exactly on cell boundaries.
+//! lattice whose spacing divides the cell size, so that many lie exactly on cell boundaries;
+//! with and without periodic axes (random subsets, periods down to the shortest allowed).
 
 use dem::core::grid::{pairs_within_brute_force, CellGrid};
-use dem::core::Vector;
+use dem::core::{Periodic, Vector};
 use glam::{DVec2, DVec3};
 use proptest::prelude::*;
 
 mod common;
 
-fn check<V: Vector>(points: &[V], radii: &[f64], margin: f64) -> Result<(), TestCaseError> {
+fn check<V: Vector>(points: &[V], radii: &[f64], margin: f64, periodic: &Periodic) -> Result<(), TestCaseError> {
     let rmax = radii.iter().copied().fold(0.0, f64::max);
+    let points: Vec<V> = points.iter().map(|&x| periodic.wrap(x)).collect();
     let mut grid = CellGrid::new();
-    grid.build(points, 2.0 * rmax + margin);
+    grid.build(&points, 2.0 * rmax + margin, periodic).unwrap();
     let (mut a, mut b) = (Vec::new(), Vec::new());
-    grid.pairs_within(points, radii, margin, &mut a);
-    pairs_within_brute_force(points, radii, margin, &mut b);
+    grid.pairs_within(&points, radii, margin, &mut a);
+    pairs_within_brute_force(&points, radii, margin, periodic, &mut b);
     prop_assert_eq!(a, b);
     Ok(())
 }
 
 /// Radii log-uniform over [r_min, 100 r_min] (ratio up to 100), centres either continuous or
 /// snapped to multiples of the largest diameter / 4 (many exactly on cell faces).
-fn config(dim: usize) -> impl Strategy<Value = (Vec<[f64; 3]>, Vec<f64>, f64)> {
-    (2usize..80, 1.0f64..100.0, any::<bool>(), 0.0f64..0.5).prop_flat_map(move |(n, ratio, snap, margin)| {
+fn config(dim: usize) -> impl Strategy<Value = (Vec<[f64; 3]>, Vec<f64>, f64, Periodic)> {
+    let shape = (2usize..80, 1.0f64..100.0, any::<bool>(), 0.0f64..0.5, 0u8..8, 0.0f64..1.0);
+    shape.prop_flat_map(move |(n, ratio, snap, margin, axes, stretch)| {
         let coords = prop::collection::vec(prop::array::uniform3(0.0f64..1.0), n);
         let radii = prop::collection::vec(0.0f64..1.0, n);
         (coords, radii).prop_map(move |(c, u)| {
@@ -45,7 +48,14 @@ fn config(dim: usize) -> impl Strategy<Value = (Vec<[f64; 3]>, Vec<f64>, f64)> {
                     q
                 })
                 .collect();
-            (pts, radii, margin * rmax)
+            // Periods from three interaction ranges (the shortest allowed) up to the box and
+            // beyond; the points are wrapped into them by `check`.
+            let mut periodic = Periodic::NONE;
+            for k in (0..dim).filter(|k| axes & (1 << k) != 0) {
+                let length = (3.0 * cell).max(side * (0.5 + stretch));
+                periodic = periodic.with_axis(k, 0.0, length).unwrap();
+            }
+            (pts, radii, margin * rmax, periodic)
         })
     })
 }
@@ -54,15 +64,15 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 2000, ..ProptestConfig::default() })]
 
     #[test]
-    fn grid_equals_brute_force_2d((pts, radii, margin) in config(2)) {
+    fn grid_equals_brute_force_2d((pts, radii, margin, periodic) in config(2)) {
         let pts: Vec<DVec2> = pts.iter().map(|p| DVec2::new(p[0], p[1])).collect();
-        check(&pts, &radii, margin)?;
+        check(&pts, &radii, margin, &periodic)?;
     }
 
     #[test]
-    fn grid_equals_brute_force_3d((pts, radii, margin) in config(3)) {
+    fn grid_equals_brute_force_3d((pts, radii, margin, periodic) in config(3)) {
         let pts: Vec<DVec3> = pts.iter().map(|p| DVec3::new(p[0], p[1], p[2])).collect();
-        check(&pts, &radii, margin)?;
+        check(&pts, &radii, margin, &periodic)?;
     }
 }
 

@@ -15,8 +15,8 @@ fn pack_stress_fabric_and_coordination() {
     let p = sim.world.particles();
     let volume = (nx * ny) as f64;
     let s = average_stress(&sim.stages, p, &Region::Whole { volume });
-    // Lateral: every row has nx + 1 contacts (nx - 1 between particles, 2 on the walls) at
-    // overlap 0.001 with k_n = 2e5, so force 200 N; the arms add up to the row length 0.999 nx.
+    // Lateral: every row has nx contacts (one across the periodic side) at overlap 0.001 with
+    // k_n = 2e5, so force 200 N; the branch vectors add up to the period 0.999 nx.
     let sxx = -200.0 * 0.999 * (nx * ny) as f64 / volume;
     assert!(
         (s.x_axis.x - sxx).abs() < 1e-4 * sxx.abs(),
@@ -33,9 +33,9 @@ fn pack_stress_fabric_and_coordination() {
         s.y_axis.y
     );
     assert!(s.x_axis.y.abs() < 1e-9 && s.y_axis.x.abs() < 1e-9, "no shear: {s}");
-    // Fabric: (nx - 1) ny horizontal and nx (ny - 1) vertical particle contacts.
+    // Fabric: nx ny horizontal and nx (ny - 1) vertical particle contacts.
     let f = fabric_tensor(&sim.stages, p);
-    let (h, v) = (((nx - 1) * ny) as f64, (nx * (ny - 1)) as f64);
+    let (h, v) = ((nx * ny) as f64, (nx * (ny - 1)) as f64);
     assert!(
         (f.x_axis.x - h / (h + v)).abs() < 1e-9 && (f.y_axis.y - v / (h + v)).abs() < 1e-9,
         "{f}"

@@ -75,7 +75,7 @@ pub fn average_stress<D: WallDim, L: ContactLaw<D>>(
     let mut sum = DMat3::ZERO;
     for ((i, j), f) in stage.particle_contacts().contact_forces() {
         let (i, j) = (i as usize, j as usize);
-        let d = x[j] - x[i];
+        let d = particles.separation(i, j);
         let dist = d.norm();
         if dist == 0.0 {
             continue;
@@ -150,11 +150,10 @@ pub fn coordination_number<D: WallDim, L: ContactLaw<D>>(stage: &ContactStage<D,
 
 /// Fabric tensor of the particle-particle contact normals (zero without contacts).
 pub fn fabric_tensor<D: WallDim, L: ContactLaw<D>>(stage: &ContactStage<D, L>, particles: &Particles<D>) -> DMat3 {
-    let x = particles.position();
     let mut sum = DMat3::ZERO;
     let mut n_c = 0usize;
     for ((i, j), _) in stage.particle_contacts().contact_forces() {
-        let d = x[j as usize] - x[i as usize];
+        let d = particles.separation(i as usize, j as usize);
         let len = d.norm();
         if len > 0.0 {
             let n = d * (1.0 / len);

@@ -15,7 +15,8 @@ use crate::table::ContactTable;
 use crate::wall::WallDim;
 use dem_core::grid::CellGrid;
 use dem_core::{
-    positive, ForceBuffers, ForceStage, InputError, Particles, StageContext, StageEnergy, StepError, Vector,
+    positive, Dim, ForceBuffers, ForceStage, InputError, Particles, Periodic, StageContext, StageEnergy, StepError,
+    Vector,
 };
 
 /// Settings of the contact stage.
@@ -72,15 +73,20 @@ struct NeighbourList<V> {
 }
 
 impl<V: Vector> NeighbourList<V> {
-    fn needs_rebuild(&self, position: &[V], revision: u64) -> bool {
+    fn needs_rebuild(&self, position: &[V], revision: u64, periodic: &Periodic) -> bool {
         if self.reference.len() != position.len() || self.revision != revision {
             return true;
         }
         let limit = 0.25 * self.skin * self.skin;
-        position
-            .iter()
-            .zip(&self.reference)
-            .any(|(x, r)| (*x - *r).norm_squared() > limit)
+        let moved = |(x, r): (&V, &V)| periodic.minimum_image(*x - *r).norm_squared() > limit;
+        if periodic.is_periodic() {
+            position.iter().zip(&self.reference).any(moved)
+        } else {
+            position
+                .iter()
+                .zip(&self.reference)
+                .any(|(x, r)| (*x - *r).norm_squared() > limit)
+        }
     }
 }
 
@@ -103,7 +109,6 @@ pub struct ContactStage<D: WallDim, L: ContactLaw<D>> {
     particle_contacts: ContactTable<L::State, D::Vector>,
     wall_contacts: ContactTable<L::State, D::Vector>,
     energy: StageEnergy,
-    magnitude: f64,
 }
 
 impl<D: WallDim, L: ContactLaw<D> + Clone> Clone for ContactStage<D, L>
@@ -123,7 +128,6 @@ where
             particle_contacts: self.particle_contacts.clone(),
             wall_contacts: self.wall_contacts.clone(),
             energy: self.energy,
-            magnitude: self.magnitude,
         }
     }
 }
@@ -153,7 +157,6 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             particle_contacts: ContactTable::new(),
             wall_contacts: ContactTable::new(),
             energy: StageEnergy::default(),
-            magnitude: 0.0,
         }
     }
 
@@ -302,7 +305,7 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
         self.list.skin = skin;
         let x = p.position();
         if !x.is_empty() {
-            self.list.grid.build(x, 2.0 * rmax + skin);
+            self.list.grid.build(x, 2.0 * rmax + skin, p.periodic())?;
         }
         let mut scratch = std::mem::take(&mut self.list.scratch);
         self.list.grid.pairs_within(x, p.radius(), skin, &mut scratch);
@@ -334,11 +337,11 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
     /// reference for the neighbour list (touching pairs `(i, j)` and `(wall, i)`).
     pub fn brute_force_contacts(&self, p: &Particles<D>) -> TouchingPairs {
         let mut pp = Vec::new();
-        dem_core::grid::pairs_within_brute_force(p.position(), p.radius(), 0.0, &mut pp);
+        dem_core::grid::pairs_within_brute_force(p.position(), p.radius(), 0.0, p.periodic(), &mut pp);
         pp.retain(|&(i, j)| {
             let (i, j) = (i as usize, j as usize);
             let r = p.radius()[i] + p.radius()[j];
-            (p.position()[j] - p.position()[i]).norm_squared() < r * r
+            p.separation(i, j).norm_squared() < r * r
         });
         let mut pw = Vec::new();
         for (w, wall) in self.walls.iter().enumerate() {
@@ -356,79 +359,35 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
         }
     }
 
-    fn overlap_error(
-        &self,
-        step: u64,
-        (a, b): (usize, usize),
-        overlap: f64,
-        radius: f64,
-        approach: f64,
-        dt: f64,
-    ) -> StepError {
-        let frac = self.settings.max_overlap_fraction;
-        let suggested_dt = if approach > 0.0 {
-            (0.1 * frac * radius / approach).min(0.5 * dt)
-        } else {
-            0.5 * dt
-        };
-        StepError::ExcessiveOverlap {
-            step,
-            a,
-            b,
-            overlap,
-            radius,
-            max_fraction: frac,
-            suggested_dt,
-        }
-    }
-
-    #[inline]
-    fn book(&mut self, out: &ContactOutput<D>, track: bool) {
-        if track {
-            self.energy.strain += out.strain_energy;
-            self.energy.friction += out.friction_dissipated;
-            self.energy.viscous += out.viscous_dissipated;
-        }
-    }
-}
-
-impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
-    fn accumulate(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
+    /// The particle-particle contacts of one force evaluation (the hot loop): overlap test,
+    /// the law, and the forces and moments on both particles. `PERIODIC` selects the
+    /// minimum-image separation, so a scene without periodic axes does not pay for it.
+    fn particle_pairs<const PERIODIC: bool>(
+        &mut self,
+        ctx: &StageContext<'_, D>,
+        out: &mut ForceBuffers<D>,
+    ) -> Result<(), StepError> {
         let p = ctx.particles;
-        // The walls were moved to this time at the end of the last evaluation; an evaluation at
-        // another time (a repeated one, after the integrator restarts) moves them there.
-        if let Some(tw) = self.walls_time.filter(|&tw| tw != ctx.time) {
-            for wall in &mut self.walls {
-                wall.advance(ctx.time - tw);
-            }
-        }
-        if self.list.needs_rebuild(p.position(), p.revision()) || self.walls_need_rebuild() {
-            self.rebuild(p)?;
-        }
-        for wall in &mut self.walls {
-            wall.force = D::Vector::ZERO;
-            wall.moment = D::Angular::ZERO;
-            wall.normal_stiffness = 0.0;
-            wall.normal_damping = 0.0;
-        }
+        let periodic = *p.periodic();
         let (x, v, w) = (p.position(), p.velocity(), p.angular_velocity());
         let (r, m, mat) = (p.radius(), p.mass(), p.material());
         let (rotation, track, dt) = (ctx.rotation, ctx.track_energy, ctx.dt);
-        self.energy.strain = 0.0;
-        let mut magnitude = 0.0;
         let frac = self.settings.max_overlap_fraction;
-
-        for k in 0..self.particle_contacts.pairs.len() {
-            let (i, j) = self.particle_contacts.pairs[k];
+        let table = &mut self.particle_contacts;
+        for k in 0..table.pairs.len() {
+            let (i, j) = table.pairs[k];
             let (i, j) = (i as usize, j as usize);
-            let d = x[j] - x[i];
+            let mut d = x[j] - x[i];
+            if PERIODIC {
+                d = periodic.minimum_image(d);
+            }
             let reach = r[i] + r[j];
             let dist2 = d.norm_squared();
             if dist2 >= reach * reach {
-                if self.particle_contacts.touching[k] {
-                    self.particle_contacts.touching[k] = false;
-                    self.particle_contacts.state[k] = L::State::default();
-                    self.particle_contacts.force[k] = D::Vector::ZERO;
+                if table.touching[k] {
+                    table.touching[k] = false;
+                    table.state[k] = L::State::default();
+                    table.force[k] = D::Vector::ZERO;
                 }
                 continue;
             }
@@ -443,7 +402,8 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
             }
             if overlap > frac * r[i].min(r[j]) {
                 let approach = -rel.dot(normal);
-                return Err(self.overlap_error(ctx.step, (i, j), overlap, r[i].min(r[j]), approach, dt));
+                let err = overlap_error(&self.settings, ctx.step, (i, j), overlap, r[i].min(r[j]), approach, dt);
+                return Err(err);
             }
             let input = ContactInput {
                 normal,
@@ -454,18 +414,88 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
                 dt,
             };
             let params = self.params.get(mat[i], mat[j]);
-            let res = self.law.force(params, &input, &mut self.particle_contacts.state[k]);
-            self.particle_contacts.touching[k] = true;
-            self.particle_contacts.force[k] = res.force;
+            let res = self.law.force(params, &input, &mut table.state[k]);
+            table.touching[k] = true;
+            table.force[k] = res.force;
             out.force[j] += res.force;
             out.force[i] -= res.force;
             if rotation {
                 out.moment[i] -= D::cross(arm_i, res.force);
                 out.moment[j] += D::cross(arm_j, res.force);
             }
-            magnitude += 2.0 * res.force.norm();
-            self.book(&res, track);
+            if track {
+                book(&mut self.energy, &res);
+            }
         }
+        Ok(())
+    }
+}
+
+/// The error for an overlap beyond the allowed fraction of `radius`, with a time step that
+/// would have resolved the approach.
+fn overlap_error(
+    settings: &ContactSettings,
+    step: u64,
+    (a, b): (usize, usize),
+    overlap: f64,
+    radius: f64,
+    approach: f64,
+    dt: f64,
+) -> StepError {
+    let frac = settings.max_overlap_fraction;
+    let suggested_dt = if approach > 0.0 {
+        (0.1 * frac * radius / approach).min(0.5 * dt)
+    } else {
+        0.5 * dt
+    };
+    StepError::ExcessiveOverlap {
+        step,
+        a,
+        b,
+        overlap,
+        radius,
+        max_fraction: frac,
+        suggested_dt,
+    }
+}
+
+/// Adds one contact's stored energy and losses to the stage's account.
+#[inline]
+fn book<D: Dim>(energy: &mut StageEnergy, out: &ContactOutput<D>) {
+    energy.strain += out.strain_energy;
+    energy.friction += out.friction_dissipated;
+    energy.viscous += out.viscous_dissipated;
+}
+
+impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
+    fn accumulate(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
+        let p = ctx.particles;
+        // The walls were moved to this time at the end of the last evaluation; an evaluation at
+        // another time (a repeated one, after the integrator restarts) moves them there.
+        if let Some(tw) = self.walls_time.filter(|&tw| tw != ctx.time) {
+            for wall in &mut self.walls {
+                wall.advance(ctx.time - tw);
+            }
+        }
+        if self.list.needs_rebuild(p.position(), p.revision(), p.periodic()) || self.walls_need_rebuild() {
+            self.rebuild(p)?;
+        }
+        for wall in &mut self.walls {
+            wall.force = D::Vector::ZERO;
+            wall.moment = D::Angular::ZERO;
+            wall.normal_stiffness = 0.0;
+            wall.normal_damping = 0.0;
+        }
+        self.energy.strain = 0.0;
+        if p.periodic().is_periodic() {
+            self.particle_pairs::<true>(ctx, out)?;
+        } else {
+            self.particle_pairs::<false>(ctx, out)?;
+        }
+        let (x, v, w) = (p.position(), p.velocity(), p.angular_velocity());
+        let (r, m, mat) = (p.radius(), p.mass(), p.material());
+        let (rotation, track, dt) = (ctx.rotation, ctx.track_energy, ctx.dt);
+        let frac = self.settings.max_overlap_fraction;
 
         for k in 0..self.wall_contacts.pairs.len() {
             let (wi, i) = self.wall_contacts.pairs[k];
@@ -494,7 +524,15 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
             }
             if overlap > frac * r[i] {
                 let approach = -rel.dot(normal);
-                return Err(self.overlap_error(ctx.step, (i, wi), overlap, r[i], approach, dt));
+                return Err(overlap_error(
+                    &self.settings,
+                    ctx.step,
+                    (i, wi),
+                    overlap,
+                    r[i],
+                    approach,
+                    dt,
+                ));
             }
             let input = ContactInput {
                 normal,
@@ -514,7 +552,6 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
             if rotation {
                 out.moment[i] += D::cross(arm, res.force);
             }
-            magnitude += res.force.norm();
             let (stiffness, damping) = if servo {
                 (
                     self.law.stiffness(params, overlap, r[i]).normal,
@@ -528,7 +565,9 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
             wall.moment -= D::cross(x[i] + arm - pivot, res.force);
             wall.normal_stiffness += stiffness;
             wall.normal_damping += damping;
-            self.book(&res, track);
+            if track {
+                book(&mut self.energy, &res);
+            }
         }
         // Book the walls' work over the step that led here, set the servos, and move the walls
         // to the end of the coming step, where the particles will be.
@@ -543,14 +582,13 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
         }
         self.last_evaluation = Some(ctx.time);
         self.walls_time = Some(ctx.time + dt);
-        self.magnitude = magnitude;
         Ok(())
     }
 
     fn add_stiffness(&mut self, p: &Particles<D>, kt: &mut [f64], kr: &mut [f64]) {
         // A rebuild fails only on an unknown material id: the next `accumulate` reports it,
         // and no stiffness can be looked up for it here.
-        if self.list.needs_rebuild(p.position(), p.revision()) && self.rebuild(p).is_err() {
+        if self.list.needs_rebuild(p.position(), p.revision(), p.periodic()) && self.rebuild(p).is_err() {
             return;
         }
         let (x, r, mat) = (p.position(), p.radius(), p.material());
@@ -562,7 +600,7 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
                 continue;
             }
             let reach = r[i] + r[j];
-            let overlap = reach - (x[j] - x[i]).norm();
+            let overlap = reach - p.separation(i, j).norm();
             if overlap <= 0.0 {
                 continue;
             }
@@ -605,7 +643,9 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
     }
 
     fn force_magnitude_sum(&self) -> f64 {
-        self.magnitude
+        let pairs = self.particle_contacts.contact_forces().map(|(_, f)| 2.0 * f.norm());
+        let walls = self.wall_contacts.contact_forces().map(|(_, f)| f.norm());
+        pairs.chain(walls).sum()
     }
 
     fn check_consistency(&self, p: &Particles<D>) -> Result<(), InputError> {

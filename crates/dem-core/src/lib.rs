@@ -55,6 +55,7 @@ pub mod grid;
 mod history;
 mod integrator;
 mod particles;
+pub mod periodic;
 mod spring;
 mod stage;
 mod timestep;
@@ -67,6 +68,7 @@ pub use error::{finite, finite_vector, non_negative, positive, InputError, StepE
 pub use history::History;
 pub use integrator::Integrator;
 pub use particles::{Fixity, ParticleDesc, Particles};
+pub use periodic::{Period, Periodic};
 pub use spring::{AnchorSpring, AnchorSprings};
 pub use stage::{ForceBuffers, ForceStage, StageContext, StageEnergy};
 pub use timestep::{critical_time_step, TimeStep, DEFAULT_SAFETY};

@@ -2,6 +2,7 @@
 
 use crate::dim::{Dim, Vector};
 use crate::error::{finite_vector, positive, InputError};
+use crate::periodic::Periodic;
 
 /// Which degrees of freedom of a particle are fixed. A fixed degree of freedom keeps the velocity
 /// it had when it was fixed (zero, or the prescribed velocity set before fixing it), whatever
@@ -145,6 +146,8 @@ pub struct Particles<D: Dim> {
     pub(crate) inertia: Vec<f64>,
     pub(crate) fixity: Vec<Fixity>,
     pub(crate) material: Vec<u32>,
+    /// The periodic axes of the space the positions live in.
+    pub(crate) periodic: Periodic,
     /// Counts edits other than the integrator's motion (particles added, moved by hand,
     /// resized), so that search structures know when to rebuild.
     pub(crate) revision: u64,
@@ -213,6 +216,16 @@ impl<D: Dim> Particles<D> {
     pub fn revision(&self) -> u64 {
         self.revision
     }
+    /// The periodic axes (see [`crate::periodic`]); positions lie inside their box.
+    #[inline]
+    pub fn periodic(&self) -> &Periodic {
+        &self.periodic
+    }
+    /// Separation `x_j - x_i` of particles `i` and `j`, the minimum image across periodic axes.
+    #[inline]
+    pub fn separation(&self, i: usize, j: usize) -> D::Vector {
+        self.periodic.minimum_image(self.position[j] - self.position[i])
+    }
     /// Largest radius, 0 when empty.
     pub fn max_radius(&self) -> f64 {
         self.radius.iter().copied().fold(0.0, f64::max)
@@ -220,7 +233,7 @@ impl<D: Dim> Particles<D> {
 
     pub(crate) fn push(&mut self, p: &ParticleDesc<D>) {
         self.revision += 1;
-        self.position.push(p.position);
+        self.position.push(self.periodic.wrap(p.position));
         self.velocity.push(p.velocity);
         self.rotation.push(D::identity_rotation());
         self.angular_velocity.push(p.angular_velocity);

@@ -7,6 +7,7 @@ use crate::error::{finite, finite_vector, non_negative, positive, InputError, St
 use crate::grid::CellGrid;
 use crate::integrator::{integrate, verlet_drift, Integrator, Pass, PassColumns, PassParams};
 use crate::particles::{Fixity, ParticleDesc, Particles};
+use crate::periodic::Periodic;
 use crate::stage::{ForceBuffers, ForceStage, StageContext, StageEnergy};
 use crate::timestep::{critical_time_step, TimeStep, DEFAULT_SAFETY};
 use std::ops::Range;
@@ -249,7 +250,7 @@ impl<D: Dim> World<D> {
         }
         let frac = self.config.max_initial_overlap;
         let check = |i: usize, j: usize| -> Result<(), InputError> {
-            let d = (p.position[i] - p.position[j]).norm();
+            let d = p.separation(j, i).norm();
             let overlap = p.radius[i] + p.radius[j] - d;
             let r = p.radius[i].min(p.radius[j]);
             if overlap > frac * r {
@@ -268,7 +269,7 @@ impl<D: Dim> World<D> {
             return (0..first).try_for_each(|j| check(i, j));
         }
         let mut grid = CellGrid::new();
-        grid.build(&p.position, 2.0 * p.max_radius());
+        grid.build(&p.position, 2.0 * p.max_radius(), &p.periodic)?;
         for i in first..n {
             let mut result = Ok(());
             grid.for_each_near(p.position[i], |j| {
@@ -304,6 +305,13 @@ impl<D: Dim> World<D> {
             return Err(InputError::InvalidShape {
                 what: "world",
                 detail: format!("particle columns of unequal length ({n} positions, others {lengths:?})"),
+            });
+        }
+        p.periodic.validate(D::DIM)?;
+        if let Some(i) = (0..n).find(|&i| p.periodic.wrap(p.position[i]) != p.position[i]) {
+            return Err(InputError::InvalidShape {
+                what: "world",
+                detail: format!("particle {i} at {:?} lies outside the periodic box", p.position[i]),
             });
         }
         for i in 0..n {
@@ -347,11 +355,46 @@ impl<D: Dim> World<D> {
     pub fn set_position(&mut self, i: usize, x: D::Vector) -> Result<(), InputError> {
         self.particles.check_index(i)?;
         finite_vector("position", x)?;
-        self.particles.position[i] = x;
+        self.particles.position[i] = self.particles.periodic.wrap(x);
         self.particles.revision += 1;
         self.integrator_ready = false;
         self.ledger.rebase();
         Ok(())
+    }
+
+    /// Makes the space periodic along the axes of `periodic` (or not at all, with
+    /// [`Periodic::NONE`]); positions are wrapped into the new box. Stages see the change as
+    /// an edit (their search structures rebuild).
+    pub fn set_periodic(&mut self, periodic: Periodic) -> Result<(), InputError> {
+        periodic.validate(D::DIM)?;
+        let p = &mut self.particles;
+        p.periodic = periodic;
+        p.revision += 1;
+        for x in &mut p.position {
+            *x = periodic.wrap(*x);
+        }
+        self.integrator_ready = false;
+        self.ledger.rebase();
+        Ok(())
+    }
+
+    /// Moves particles that left the periodic box back in by whole periods (the previous
+    /// positions of position Verlet move with them).
+    fn wrap_positions(&mut self) {
+        let p = &mut self.particles;
+        if !p.periodic.is_periodic() {
+            return;
+        }
+        let shift_previous = self.previous.len() == p.position.len();
+        for (i, x) in p.position.iter_mut().enumerate() {
+            let w = p.periodic.wrap(*x);
+            if w != *x {
+                if shift_previous {
+                    self.previous[i] += w - *x;
+                }
+                *x = w;
+            }
+        }
     }
 
     /// Multiplies every radius by `factor` (> 0), keeping each particle's density: masses scale
@@ -636,6 +679,7 @@ impl<D: Dim> World<D> {
                 self.compute_forces(stages)?;
                 self.pass(Pass::PositionVerlet)?
             }
+
             Integrator::VelocityVerlet => {
                 let p = &mut self.particles;
                 let cols = PassColumns::<D> {
@@ -655,6 +699,7 @@ impl<D: Dim> World<D> {
                     angular_accel: &mut self.angular_accel,
                 };
                 verlet_drift::<D>(cols, self.dt, self.config.rotation);
+                self.wrap_positions();
                 self.time += self.dt;
                 self.step += 1;
                 self.compute_forces(stages)?;
@@ -663,6 +708,7 @@ impl<D: Dim> World<D> {
                 return Ok(());
             }
         };
+        self.wrap_positions();
         self.book(&sums, stages)?;
         self.time += self.dt;
         self.step += 1;

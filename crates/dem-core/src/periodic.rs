@@ -1,0 +1,152 @@
+//! Periodic boundaries: axes along which space repeats with a fixed period, as LAMMPS's
+//! `boundary p` and PFC's periodic domain.
+//!
+//! Along a periodic axis k with lower bound lo_k and period L_k, every position is kept in
+//! [lo_k, lo_k + L_k) (the world wraps a particle that leaves), and the vector between two
+//! particles is the minimum image: d_k -> d_k - L_k round(d_k / L_k). With both positions in
+//! the box |d_k| < L_k, so one correction by +-L_k suffices. A particle then interacts with
+//! the nearest image of each other particle only, which is exact when the period is longer than
+//! twice the interaction range; the broad phase demands three cells of at least that range per
+//! period (see [`crate::grid::CellGrid::build`]).
+//!
+//! Velocities are not shifted across the boundary (no Lees-Edwards shear).
+
+use crate::dim::Vector;
+use crate::error::{finite, positive, InputError};
+
+/// One periodic axis: positions lie in [`lo`, `lo + length`).
+#[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Period {
+    /// Lower bound of the box along the axis (m).
+    pub lo: f64,
+    /// The period (m), > 0.
+    pub length: f64,
+}
+
+/// Which axes are periodic, and their periods. The default has none.
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct Periodic {
+    axes: [Option<Period>; 3],
+}
+
+impl Periodic {
+    /// No periodic axis.
+    pub const NONE: Periodic = Periodic { axes: [None; 3] };
+
+    /// Makes `axis` periodic over [`lo`, `lo + length`).
+    pub fn with_axis(mut self, axis: usize, lo: f64, length: f64) -> Result<Self, InputError> {
+        if axis >= 3 {
+            return Err(InputError::InvalidShape {
+                what: "periodic axis",
+                detail: format!("axis {axis} does not exist (0, 1 or 2)"),
+            });
+        }
+        finite("periodic lower bound", lo)?;
+        positive("period", length)?;
+        self.axes[axis] = Some(Period { lo, length });
+        Ok(self)
+    }
+
+    /// True when some axis is periodic.
+    #[inline]
+    pub fn is_periodic(&self) -> bool {
+        self.axes.iter().any(Option::is_some)
+    }
+
+    /// The period of `axis`, if it is periodic.
+    pub fn axis(&self, axis: usize) -> Option<Period> {
+        self.axes.get(axis).copied().flatten()
+    }
+
+    /// Checks that the periodic axes exist in a space of `dims` dimensions and that their
+    /// values are valid (for states read from outside).
+    pub fn validate(&self, dims: usize) -> Result<(), InputError> {
+        for (k, p) in self.axes.iter().enumerate() {
+            if let Some(p) = p {
+                if k >= dims {
+                    return Err(InputError::InvalidShape {
+                        what: "periodic axis",
+                        detail: format!("axis {k} in a {dims}D space"),
+                    });
+                }
+                finite("periodic lower bound", p.lo)?;
+                positive("period", p.length)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The minimum image of a separation `d` between two positions inside the box.
+    #[inline]
+    pub fn minimum_image<V: Vector>(&self, mut d: V) -> V {
+        for k in 0..V::N {
+            if let Some(p) = self.axes[k] {
+                let c = d.get(k);
+                let half = 0.5 * p.length;
+                if c > half {
+                    d.set(k, c - p.length);
+                } else if c < -half {
+                    d.set(k, c + p.length);
+                }
+            }
+        }
+        d
+    }
+
+    /// `x` moved by whole periods into the box; unchanged along non-periodic axes, and
+    /// unchanged (bit for bit) when already inside.
+    #[inline]
+    pub fn wrap<V: Vector>(&self, mut x: V) -> V {
+        for k in 0..V::N {
+            if let Some(p) = self.axes[k] {
+                let c = x.get(k);
+                let hi = p.lo + p.length;
+                if c < p.lo || c >= hi {
+                    let mut w = p.lo + (c - p.lo).rem_euclid(p.length);
+                    // Rounding can land exactly on the upper bound.
+                    if w >= hi {
+                        w = p.lo;
+                    }
+                    x.set(k, w);
+                }
+            }
+        }
+        x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    #[test]
+    fn wrap_and_minimum_image() {
+        let p = Periodic::NONE.with_axis(0, -1.0, 4.0).unwrap();
+        let x = p.wrap(DVec3::new(3.5, 10.0, -7.0));
+        assert_eq!(x, DVec3::new(-0.5, 10.0, -7.0));
+        assert_eq!(p.wrap(DVec3::new(-1.0 - 9.0, 0.0, 0.0)).x, -1.0 + 3.0);
+        // Inside stays bit-identical.
+        let y = DVec3::new(0.1234567, 1.0, 2.0);
+        assert_eq!(p.wrap(y), y);
+        // A tiny negative excursion wraps below the upper bound.
+        let z = p.wrap(DVec3::new(-1.0 - 1e-18, 0.0, 0.0));
+        assert!(z.x >= -1.0 && z.x < 3.0, "{}", z.x);
+        let d = p.minimum_image(DVec3::new(3.5, 3.5, -3.5));
+        assert_eq!(d, DVec3::new(-0.5, 3.5, -3.5));
+        assert_eq!(p.minimum_image(DVec3::new(-2.5, 0.0, 0.0)).x, 1.5);
+        assert!(!Periodic::NONE.is_periodic() && p.is_periodic());
+    }
+
+    #[test]
+    fn bad_axes_are_refused() {
+        assert!(Periodic::NONE.with_axis(3, 0.0, 1.0).is_err());
+        assert!(Periodic::NONE.with_axis(0, 0.0, 0.0).is_err());
+        assert!(Periodic::NONE.with_axis(0, f64::NAN, 1.0).is_err());
+        let p = Periodic::NONE.with_axis(2, 0.0, 1.0).unwrap();
+        assert!(p.validate(2).is_err());
+        assert!(p.validate(3).is_ok());
+    }
+}

@@ -15,7 +15,8 @@ use dem_core::{InputError, ParticleDesc, Periodic, Simulation, TimeStep, Vector,
 /// particle.
 ///
 /// `counts` gives the number of particles along each axis (only the first `D::DIM` are used);
-/// a lateral count must be at least 4 (a period of at least three interaction ranges).
+/// a lateral axis with a single particle is not periodic (a lone column); any other lateral
+/// count must be at least 4 (a period of at least three interaction ranges).
 pub fn lattice_pack<D: WallDim>(
     counts: [usize; 3],
     track_energy: bool,
@@ -36,7 +37,7 @@ pub fn lattice_pack<D: WallDim>(
     };
     let mut world = World::new(config)?;
     let mut periodic = Periodic::NONE;
-    for (axis, &n) in counts[..up].iter().enumerate() {
+    for (axis, &n) in counts[..up].iter().enumerate().filter(|(_, &n)| n > 1) {
         periodic = periodic.with_axis(axis, 0.0, n as f64 * A)?;
     }
     world.set_periodic(periodic)?;

@@ -100,18 +100,27 @@ pub fn write_particles<D: Dim>(path: &Path, world: &World<D>) -> Result<(), VtkE
 
 /// The contact-force network: a line between the centres of each pair in contact, and from a
 /// centre to the contact point on a wall, with `force` (the vector on the second body) and
-/// `normal_force` (its magnitude) on each line.
+/// `normal_force` (its magnitude) on each line. A pair across a periodic boundary is drawn from
+/// the first centre to the image of the second.
 pub fn write_contacts<D: WallDim, L: ContactLaw<D>>(
     path: &Path,
     world: &World<D>,
     stage: &ContactStage<D, L>,
 ) -> Result<(), VtkError> {
-    let x = world.particles().position();
+    let p = world.particles();
+    let x = p.position();
     let mut points: Vec<DVec3> = x.iter().map(|&v| D::to_3d(v)).collect();
     let mut cells = Vec::new();
     let mut force = Vec::new();
     for ((i, j), f) in stage.particle_contacts().contact_forces() {
-        cells.push(vec![i, j]);
+        let (a, b) = (i as usize, j as usize);
+        let d = p.separation(a, b);
+        if d == x[b] - x[a] {
+            cells.push(vec![i, j]);
+        } else {
+            points.push(D::to_3d(x[a] + d));
+            cells.push(vec![i, points.len() as u32 - 1]);
+        }
         force.push(f);
     }
     for ((w, i), f) in stage.wall_contacts().contact_forces() {

@@ -25,7 +25,14 @@ fn check<V: Vector>(points: &[V], radii: &[f64], margin: f64, periodic: &Periodi
 /// Radii log-uniform over [r_min, 100 r_min] (ratio up to 100), centres either continuous or
 /// snapped to multiples of the largest diameter / 4 (many exactly on cell faces).
 fn config(dim: usize) -> impl Strategy<Value = (Vec<[f64; 3]>, Vec<f64>, f64, Periodic)> {
-    let shape = (2usize..80, 1.0f64..100.0, any::<bool>(), 0.0f64..0.5, 0u8..8, 0.0f64..1.0);
+    let shape = (
+        2usize..80,
+        1.0f64..100.0,
+        any::<bool>(),
+        0.0f64..0.5,
+        0u8..8,
+        0.0f64..1.0,
+    );
     shape.prop_flat_map(move |(n, ratio, snap, margin, axes, stretch)| {
         let coords = prop::collection::vec(prop::array::uniform3(0.0f64..1.0), n);
         let radii = prop::collection::vec(0.0f64..1.0, n);

@@ -20,7 +20,9 @@ fn pair(periodic: Periodic, a: DVec3, b: DVec3) -> Simulation<D3, ContactStage<D
     let v = DVec3::new(1.0, 0.7, 0.0);
     world
         .add_particles([
-            ParticleDesc::new(a, 0.5, 1.0).velocity(v).angular_velocity(DVec3::new(0.0, 0.0, 3.0)),
+            ParticleDesc::new(a, 0.5, 1.0)
+                .velocity(v)
+                .angular_velocity(DVec3::new(0.0, 0.0, 3.0)),
             ParticleDesc::new(b, 0.4, 0.5).velocity(-v),
         ])
         .unwrap();
@@ -33,7 +35,11 @@ fn pair(periodic: Periodic, a: DVec3, b: DVec3) -> Simulation<D3, ContactStage<D
 
 #[test]
 fn a_collision_across_the_corner_equals_the_same_collision_inside() {
-    let periodic = Periodic::NONE.with_axis(0, 0.0, L).unwrap().with_axis(1, 0.0, L).unwrap();
+    let periodic = Periodic::NONE
+        .with_axis(0, 0.0, L)
+        .unwrap()
+        .with_axis(1, 0.0, L)
+        .unwrap();
     let (a, b) = (DVec3::new(9.1, 9.5, 0.0), DVec3::new(0.2, 0.05, 0.1));
     let shift = DVec3::new(-0.5 * L, -0.5 * L, 0.0);
     let wrap = |x: DVec3| periodic.wrap(x);
@@ -71,7 +77,9 @@ fn particles_wrap_and_positions_outside_are_refused_on_reload_checks() {
         .add_particle(ParticleDesc::new(DVec2::new(2.9, 0.0), 0.1, 1.0).velocity(DVec2::new(1.0, 0.0)))
         .unwrap();
     // Added outside: wrapped in.
-    world.add_particle(ParticleDesc::new(DVec2::new(7.5, 5.0), 0.1, 1.0)).unwrap();
+    world
+        .add_particle(ParticleDesc::new(DVec2::new(7.5, 5.0), 0.1, 1.0))
+        .unwrap();
     assert_eq!(world.particles().position()[1], DVec2::new(-0.5, 5.0));
     let mut sim = Simulation::new(world, ());
     sim.set_time_step(TimeStep::Fixed(0.01)).unwrap();

@@ -57,7 +57,7 @@ fn particles_contacts_and_walls_round_trip() {
     assert!(fmax > 100.0, "lateral contacts carry ~200 N: {fmax}");
 
     let w = piece(&dir.join("w.vtk"));
-    assert_eq!(w.cells.types.len(), 3, "floor and two side walls");
+    assert_eq!(w.cells.types.len(), 1, "the floor (the sides are periodic)");
 
     // 3D: a plane is written as two triangles.
     let mut stage =

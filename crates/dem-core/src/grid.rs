@@ -67,7 +67,7 @@ impl CellGrid {
                 hi[k] = h.get(k);
             }
         }
-        for k in 0..V::N {
+        for (k, lo_k) in lo.iter_mut().enumerate().take(V::N) {
             if let Some(p) = periodic.axis(k) {
                 if p.length < 3.0 * min_cell {
                     return Err(InputError::InvalidShape {
@@ -79,7 +79,7 @@ impl CellGrid {
                         ),
                     });
                 }
-                lo[k] = p.lo;
+                *lo_k = p.lo;
             }
         }
         let max_cells = 4 * n + 64;

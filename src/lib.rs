@@ -27,6 +27,8 @@
 //! # }
 //! ```
 
+pub mod bench;
+pub mod parallel;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod progress;

@@ -12,6 +12,7 @@
 //! * Porosity: 1 - (solid volume in the region) / (region volume), with particles cut exactly
 //!   by a measurement circle or sphere (lens formulas).
 //! * Coordination number: contacts per particle, (2 N_pp + N_pw) / N.
+//! * Largest overlap r_1 + r_2 - |x_2 - x_1| over the contacts.
 //! * Fabric tensor (Satake 1982; Oda 1982): phi_ij = (1/N_c) sum n_i n_j over particle
 //!   contacts; its trace is 1.
 //!
@@ -136,6 +137,22 @@ pub fn porosity<D: Dim>(particles: &Particles<D>, region: &Region<D>) -> f64 {
             .sum(),
     };
     1.0 - solid / region.volume()
+}
+
+/// The largest overlap among the contacts in touch at the last force evaluation, particle
+/// pairs and walls, at the current positions (m; 0 without contacts).
+pub fn max_overlap<D: WallDim, L: ContactLaw<D>>(stage: &ContactStage<D, L>, particles: &Particles<D>) -> f64 {
+    let r = particles.radius();
+    let pairs = stage.particle_contacts().contacts().map(|((i, j), _)| {
+        let (i, j) = (i as usize, j as usize);
+        r[i] + r[j] - particles.separation(i, j).norm()
+    });
+    let walls = stage.wall_contacts().contacts().filter_map(|((w, i), _)| {
+        let i = i as usize;
+        let (d, _, _) = stage.walls()[w as usize].nearest(particles.position()[i])?;
+        Some(r[i] - d)
+    });
+    pairs.chain(walls).fold(0.0, f64::max)
 }
 
 /// Contacts per particle, walls included: (2 N_pp + N_pw) / N (0 without particles).

@@ -28,6 +28,9 @@ pub struct ContactSettings {
     /// Largest overlap, as a fraction of the smaller radius, before the run is stopped as an
     /// impact too fast for the time step (default 0.5; must be > 0).
     pub max_overlap_fraction: f64,
+    /// Rebuild the neighbour list at every step, moved or not (LAMMPS `neigh_modify check
+    /// no`): for measuring the cost of a rebuild; results are the same (default false).
+    pub rebuild_every_step: bool,
 }
 
 impl Default for ContactSettings {
@@ -35,6 +38,7 @@ impl Default for ContactSettings {
         Self {
             skin_fraction: 0.2,
             max_overlap_fraction: 0.5,
+            rebuild_every_step: false,
         }
     }
 }
@@ -164,6 +168,13 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
     pub fn with_settings(mut self, s: ContactSettings) -> Result<Self, InputError> {
         self.settings = s.validate()?;
         Ok(self)
+    }
+
+    /// Replaces the settings of a stage in use (the next step rebuilds the neighbour list).
+    pub fn set_settings(&mut self, s: ContactSettings) -> Result<(), InputError> {
+        self.settings = s.validate()?;
+        self.list.reference.clear();
+        Ok(())
     }
 
     /// Adds a fixed wall of material `material`, turning (if set moving) about the origin;
@@ -477,7 +488,10 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
                 wall.advance(ctx.time - tw);
             }
         }
-        if self.list.needs_rebuild(p.position(), p.revision(), p.periodic()) || self.walls_need_rebuild() {
+        if self.settings.rebuild_every_step
+            || self.list.needs_rebuild(p.position(), p.revision(), p.periodic())
+            || self.walls_need_rebuild()
+        {
             self.rebuild(p)?;
         }
         for wall in &mut self.walls {

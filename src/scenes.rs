@@ -9,7 +9,8 @@ use dem_core::{InputError, ParticleDesc, Periodic, Simulation, TimeStep, Vector,
 /// exact static height under gravity above a floor at 0:
 /// h_k = 0.5 - n_v gp + k - gp (k (n_v - 1) - k (k - 1) / 2), gp = m g / k_n, with the linear
 /// law k_n = 2e5, k_t = 2/7 k_n, gamma_n = 100 (LAMMPS `gran/hooke/history`), mu = 0.5, g = 1,
-/// dt = 0.2 sqrt(m / k_n); the floor has the same law. The vertical axis is the last one (y in
+/// dt = 0.2 sqrt(m / k_n); the floor has the same law. Orientations are not integrated (as
+/// in LAMMPS's `nve/sphere`). The vertical axis is the last one (y in
 /// 2D, z in 3D). Lateral neighbours overlap by 0.001, so particle-particle contacts per
 /// particle are 6 - 2/n_z in 3D and 4 - 2/n_y in 2D, plus one floor contact per bottom
 /// particle.
@@ -33,6 +34,8 @@ pub fn lattice_pack<D: WallDim>(
         gravity,
         time_step: TimeStep::Fixed(0.2 * (1.0 / KN).sqrt()),
         track_energy,
+        // As LAMMPS's nve/sphere: angular velocities evolve, orientations are not kept.
+        track_orientation: false,
         ..WorldConfig::default()
     };
     let mut world = World::new(config)?;

@@ -1,6 +1,7 @@
-//! Once a scene is warm, a step allocates nothing: checked with a counting global allocator
-//! around 200 steps of the dense pack (contacts, walls, energy ledger on) in 2D and 3D, and
-//! across a forced neighbour-list rebuild.
+//! Once a scene is warm, a step on one thread allocates nothing: checked with a counting
+//! global allocator around 200 steps of the dense pack (contacts, walls, energy ledger on) in
+//! 2D and 3D, and across a forced neighbour-list rebuild. (On several threads the parallel
+//! kernel collects its per-chunk results in a list each step.)
 
 use dem::prelude::*;
 use dem::scenes::lattice_pack;
@@ -55,6 +56,10 @@ fn force_rebuilds<S: ForceStage<D3>>(sim: &mut Simulation<D3, S>) {
 
 #[test]
 fn warm_steps_do_not_allocate() {
+    dem::parallel::with_threads(1, warm_steps_on_one_thread).unwrap();
+}
+
+fn warm_steps_on_one_thread() {
     let mut sim3 = lattice_pack::<D3>([6, 6, 5], true).unwrap();
     let mut sim2 = lattice_pack::<D2>([12, 8, 1], true).unwrap();
     // Warm: the first steps size the buffers; two rebuilds give the double-buffered contact

@@ -106,6 +106,7 @@ impl<D: Dim> ContactLaw<D> for HertzMindlin {
     type Params = HertzParams;
     type State = ShearForce<D::Vector>;
 
+    #[inline]
     fn force(&self, p: &HertzParams, c: &ContactInput<D>, state: &mut Self::State) -> ContactOutput<D> {
         let a = (c.effective_radius * c.overlap).sqrt(); // contact radius
         let kn = 2.0 * p.effective_young * a;

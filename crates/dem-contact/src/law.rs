@@ -82,6 +82,10 @@ pub trait ContactLaw<D: Dim>: Send + Sync + crate::MaybeSerde {
 /// 2. add the increment -k_s v_t dt, v_t the tangential relative velocity;
 /// 3. limit it to the Coulomb bound mu F_n (slip), returning the energy slip dissipated,
 ///    mu F_n (|F_trial| - mu F_n) / k_s.
+///
+/// The bound is tested on squared magnitudes, so a contact that does not slip takes one
+/// square root (the rescaling of step 1), none when it has no shear force yet.
+#[inline]
 pub fn update_shear_force<D: Dim>(
     shear: &mut D::Vector,
     normal: D::Vector,
@@ -94,18 +98,26 @@ pub fn update_shear_force<D: Dim>(
     use dem_core::Vector;
     let old = shear.norm_squared();
     if old > 0.0 {
-        let projected = *shear - normal * shear.dot(normal);
+        let off_plane = shear.dot(normal);
+        let projected = *shear - normal * off_plane;
         let p2 = projected.norm_squared();
-        *shear = if p2 > 0.0 {
-            projected * (old / p2).sqrt()
-        } else {
+        let s2 = off_plane * off_plane;
+        // The magnitude is restored by sqrt(old / p2) = sqrt(1 + x), x = s2 / p2. The normal
+        // turns little in a step, so x is usually tiny: below 1e-8, 1 + x/2 is exact to
+        // x^2/8 < 2e-17, well under an ulp, and needs no square root.
+        *shear = if p2 <= 0.0 {
             D::Vector::ZERO
+        } else if s2 < 1e-8 * p2 {
+            projected * (1.0 + 0.5 * (s2 / p2))
+        } else {
+            projected * (old / p2).sqrt()
         };
     }
     *shear -= tangential_velocity * (k_shear * dt);
     let limit = friction * normal_force;
-    let trial = shear.norm();
-    if trial > limit {
+    let trial2 = shear.norm_squared();
+    if trial2 > limit * limit {
+        let trial = trial2.sqrt();
         let slip = (trial - limit) / k_shear;
         *shear = if trial > 0.0 {
             *shear * (limit / trial)

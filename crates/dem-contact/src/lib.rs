@@ -31,6 +31,7 @@ pub mod analytic;
 pub mod boundary;
 mod dashpot;
 mod hertz;
+mod kernel;
 pub mod lab;
 mod law;
 mod linear;

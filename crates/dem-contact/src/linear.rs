@@ -86,7 +86,7 @@ impl<D: Dim> ContactLaw<D> for LinearLaw {
     type Params = LinearParams;
     type State = ShearForce<D::Vector>;
 
-    #[inline]
+    #[inline(always)]
     fn force(&self, p: &LinearParams, c: &ContactInput<D>, state: &mut Self::State) -> ContactOutput<D> {
         let vn = c.relative_velocity.dot(c.normal);
         let cn = p.normal_damping.coefficient(c.effective_mass, p.normal_stiffness);

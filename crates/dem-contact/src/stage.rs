@@ -9,14 +9,16 @@
 //! law with their state; a pair that separates loses its state.
 
 use crate::boundary::{Boundary, Servo};
-use crate::law::{ContactInput, ContactLaw, ContactOutput};
+use crate::kernel::{book, overlap_error, PairKernel};
+#[cfg(feature = "parallel")]
+use crate::kernel::{Incidence, Moments};
+use crate::law::{ContactInput, ContactLaw};
 use crate::pairs::PairTable;
 use crate::table::ContactTable;
 use crate::wall::WallDim;
 use dem_core::grid::CellGrid;
 use dem_core::{
-    positive, Dim, ForceBuffers, ForceStage, InputError, Particles, Periodic, StageContext, StageEnergy, StepError,
-    Vector,
+    positive, ForceBuffers, ForceStage, InputError, Particles, Periodic, StageContext, StageEnergy, StepError, Vector,
 };
 
 /// Settings of the contact stage.
@@ -113,6 +115,13 @@ pub struct ContactStage<D: WallDim, L: ContactLaw<D>> {
     particle_contacts: ContactTable<L::State, D::Vector>,
     wall_contacts: ContactTable<L::State, D::Vector>,
     energy: StageEnergy,
+    /// For the parallel kernel: which pairs touch each particle, and each pair's moments.
+    #[cfg(feature = "parallel")]
+    #[cfg_attr(feature = "serde", serde(skip))]
+    incidence: Incidence,
+    #[cfg(feature = "parallel")]
+    #[cfg_attr(feature = "serde", serde(skip))]
+    moments: Vec<Moments<D>>,
 }
 
 impl<D: WallDim, L: ContactLaw<D> + Clone> Clone for ContactStage<D, L>
@@ -132,6 +141,10 @@ where
             particle_contacts: self.particle_contacts.clone(),
             wall_contacts: self.wall_contacts.clone(),
             energy: self.energy,
+            #[cfg(feature = "parallel")]
+            incidence: self.incidence.clone(),
+            #[cfg(feature = "parallel")]
+            moments: self.moments.clone(),
         }
     }
 }
@@ -161,6 +174,10 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             particle_contacts: ContactTable::new(),
             wall_contacts: ContactTable::new(),
             energy: StageEnergy::default(),
+            #[cfg(feature = "parallel")]
+            incidence: Incidence::default(),
+            #[cfg(feature = "parallel")]
+            moments: Vec::new(),
         }
     }
 
@@ -344,6 +361,42 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
         Ok(())
     }
 
+    /// The particle-particle contacts of one force evaluation (see [`crate::kernel`]): on
+    /// rayon's threads when there are several (feature `parallel`), with the same bits.
+    /// Periodicity is a compile-time branch, so a scene without it does not pay for it.
+    fn particle_pairs(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
+        let p = ctx.particles;
+        let kernel = PairKernel {
+            law: &self.law,
+            params: &self.params,
+            settings: &self.settings,
+            particles: p,
+            rotation: ctx.rotation,
+            track: ctx.track_energy,
+            dt: ctx.dt,
+            step: ctx.step,
+        };
+        let periodic = p.periodic().is_periodic();
+        let (table, energy) = (&mut self.particle_contacts, &mut self.energy);
+        #[cfg(feature = "parallel")]
+        if rayon::current_num_threads() > 1 && table.pairs.len() >= 2 * crate::kernel::CHUNK {
+            if self.incidence.built_for != Some(self.list.rebuilds) {
+                self.incidence.build(&table.pairs, p.len(), self.list.rebuilds);
+            }
+            let (m, inc) = (&mut self.moments, &self.incidence);
+            return if periodic {
+                kernel.parallel::<true>(table, m, inc, out, energy)
+            } else {
+                kernel.parallel::<false>(table, m, inc, out, energy)
+            };
+        }
+        if periodic {
+            kernel.serial::<true>(table, out, energy)
+        } else {
+            kernel.serial::<false>(table, out, energy)
+        }
+    }
+
     /// Contacts found by testing every pair and every wall against every particle: the
     /// reference for the neighbour list (touching pairs `(i, j)` and `(wall, i)`).
     pub fn brute_force_contacts(&self, p: &Particles<D>) -> TouchingPairs {
@@ -369,113 +422,6 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             walls: pw,
         }
     }
-
-    /// The particle-particle contacts of one force evaluation (the hot loop): overlap test,
-    /// the law, and the forces and moments on both particles. `PERIODIC` selects the
-    /// minimum-image separation, so a scene without periodic axes does not pay for it.
-    fn particle_pairs<const PERIODIC: bool>(
-        &mut self,
-        ctx: &StageContext<'_, D>,
-        out: &mut ForceBuffers<D>,
-    ) -> Result<(), StepError> {
-        let p = ctx.particles;
-        let periodic = *p.periodic();
-        let (x, v, w) = (p.position(), p.velocity(), p.angular_velocity());
-        let (r, m, mat) = (p.radius(), p.mass(), p.material());
-        let (rotation, track, dt) = (ctx.rotation, ctx.track_energy, ctx.dt);
-        let frac = self.settings.max_overlap_fraction;
-        let table = &mut self.particle_contacts;
-        for k in 0..table.pairs.len() {
-            let (i, j) = table.pairs[k];
-            let (i, j) = (i as usize, j as usize);
-            let mut d = x[j] - x[i];
-            if PERIODIC {
-                d = periodic.minimum_image(d);
-            }
-            let reach = r[i] + r[j];
-            let dist2 = d.norm_squared();
-            if dist2 >= reach * reach {
-                if table.touching[k] {
-                    table.touching[k] = false;
-                    table.state[k] = L::State::default();
-                    table.force[k] = D::Vector::ZERO;
-                }
-                continue;
-            }
-            let dist = dist2.sqrt();
-            let overlap = reach - dist;
-            let normal = if dist > 0.0 { d * (1.0 / dist) } else { D::unit(0) };
-            let arm_i = normal * (r[i] - 0.5 * overlap);
-            let arm_j = normal * -(r[j] - 0.5 * overlap);
-            let mut rel = v[j] - v[i];
-            if rotation {
-                rel += D::spin_velocity(w[j], arm_j) - D::spin_velocity(w[i], arm_i);
-            }
-            if overlap > frac * r[i].min(r[j]) {
-                let approach = -rel.dot(normal);
-                let err = overlap_error(&self.settings, ctx.step, (i, j), overlap, r[i].min(r[j]), approach, dt);
-                return Err(err);
-            }
-            let input = ContactInput {
-                normal,
-                overlap,
-                relative_velocity: rel,
-                effective_radius: r[i] * r[j] / reach,
-                effective_mass: m[i] * m[j] / (m[i] + m[j]),
-                dt,
-            };
-            let params = self.params.get(mat[i], mat[j]);
-            let res = self.law.force(params, &input, &mut table.state[k]);
-            table.touching[k] = true;
-            table.force[k] = res.force;
-            out.force[j] += res.force;
-            out.force[i] -= res.force;
-            if rotation {
-                out.moment[i] -= D::cross(arm_i, res.force);
-                out.moment[j] += D::cross(arm_j, res.force);
-            }
-            if track {
-                book(&mut self.energy, &res);
-            }
-        }
-        Ok(())
-    }
-}
-
-/// The error for an overlap beyond the allowed fraction of `radius`, with a time step that
-/// would have resolved the approach.
-fn overlap_error(
-    settings: &ContactSettings,
-    step: u64,
-    (a, b): (usize, usize),
-    overlap: f64,
-    radius: f64,
-    approach: f64,
-    dt: f64,
-) -> StepError {
-    let frac = settings.max_overlap_fraction;
-    let suggested_dt = if approach > 0.0 {
-        (0.1 * frac * radius / approach).min(0.5 * dt)
-    } else {
-        0.5 * dt
-    };
-    StepError::ExcessiveOverlap {
-        step,
-        a,
-        b,
-        overlap,
-        radius,
-        max_fraction: frac,
-        suggested_dt,
-    }
-}
-
-/// Adds one contact's stored energy and losses to the stage's account.
-#[inline]
-fn book<D: Dim>(energy: &mut StageEnergy, out: &ContactOutput<D>) {
-    energy.strain += out.strain_energy;
-    energy.friction += out.friction_dissipated;
-    energy.viscous += out.viscous_dissipated;
 }
 
 impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
@@ -501,11 +447,7 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
             wall.normal_damping = 0.0;
         }
         self.energy.strain = 0.0;
-        if p.periodic().is_periodic() {
-            self.particle_pairs::<true>(ctx, out)?;
-        } else {
-            self.particle_pairs::<false>(ctx, out)?;
-        }
+        self.particle_pairs(ctx, out)?;
         let (x, v, w) = (p.position(), p.velocity(), p.angular_velocity());
         let (r, m, mat) = (p.radius(), p.mass(), p.material());
         let (rotation, track, dt) = (ctx.rotation, ctx.track_energy, ctx.dt);

@@ -59,6 +59,8 @@ pub(crate) struct PassParams<D: Dim> {
     pub gravity: D::Vector,
     pub alpha: f64,
     pub rotation: bool,
+    /// Integrate orientations (off: they stay as they are; angular velocities still evolve).
+    pub orientation: bool,
     pub pass: Pass,
     pub step: u64,
     /// The first step of a run: the stored velocities are at t (not t - dt/2), so the
@@ -216,34 +218,41 @@ pub(crate) fn integrate<D: Dim, const TRACK: bool>(
         }
         // Rotations.
         let inv_i = 1.0 / c.inertia[i];
-        let mut al = D::Angular::ZERO;
-        let ma = if has_applied_moment {
-            c.applied_moment[i]
+        let al = if fast && fix.is_free() && !has_applied_moment {
+            c.moment[i] * inv_i
         } else {
-            D::Angular::ZERO
+            let mut al = D::Angular::ZERO;
+            let ma = if has_applied_moment {
+                c.applied_moment[i]
+            } else {
+                D::Angular::ZERO
+            };
+            let w = c.angular_velocity[i];
+            for k in 0..D::ANGULAR_DOF {
+                let ak = dof::<TRACK>(
+                    c.moment[i].get(k),
+                    0.0,
+                    ma.get(k),
+                    inv_i,
+                    w.get(k),
+                    fix.is_fixed(D::DIM + k),
+                    p,
+                    &mut sums,
+                    c.inertia[i],
+                );
+                al.set(k, ak);
+            }
+            al
         };
-        let w = c.angular_velocity[i];
-        for k in 0..D::ANGULAR_DOF {
-            let ak = dof::<TRACK>(
-                c.moment[i].get(k),
-                0.0,
-                ma.get(k),
-                inv_i,
-                w.get(k),
-                fix.is_fixed(D::DIM + k),
-                p,
-                &mut sums,
-                c.inertia[i],
-            );
-            al.set(k, ak);
-        }
         if !al.all_finite() {
             return Err(non_finite(prm.step, i, "moment"));
         }
         match prm.pass {
             Pass::Leapfrog | Pass::PositionVerlet => {
                 c.angular_velocity[i] += al * kick;
-                c.rotation[i] = D::rotate(c.rotation[i], c.angular_velocity[i], dt);
+                if prm.orientation {
+                    c.rotation[i] = D::rotate(c.rotation[i], c.angular_velocity[i], dt);
+                }
             }
             Pass::VerletStart => c.angular_accel[i] = al,
             Pass::VerletFinish => {
@@ -262,13 +271,15 @@ pub(crate) fn integrate<D: Dim, const TRACK: bool>(
 }
 
 /// The first half of a velocity-Verlet step: v += dt/2 a; x += dt v (and the same for rotation).
-pub(crate) fn verlet_drift<D: Dim>(c: PassColumns<'_, D>, dt: f64, rotation: bool) {
+pub(crate) fn verlet_drift<D: Dim>(c: PassColumns<'_, D>, dt: f64, rotation: bool, orientation: bool) {
     for i in 0..c.position.len() {
         c.velocity[i] += c.accel[i] * (0.5 * dt);
         c.position[i] += c.velocity[i] * dt;
         if rotation {
             c.angular_velocity[i] += c.angular_accel[i] * (0.5 * dt);
-            c.rotation[i] = D::rotate(c.rotation[i], c.angular_velocity[i], dt);
+            if orientation {
+                c.rotation[i] = D::rotate(c.rotation[i], c.angular_velocity[i], dt);
+            }
         }
     }
 }

@@ -31,6 +31,11 @@ pub struct WorldConfig<D: Dim> {
     pub time_step_check_interval: u64,
     /// False for a scene without rotation: no moments are computed and no rotations integrated.
     pub rotation: bool,
+    /// Integrate the orientations of rotating particles (default true). A disc's or sphere's
+    /// orientation never enters its forces, so a scene that does not read it can turn this
+    /// off and save its cost, as LAMMPS's `nve/sphere` and PFC without orientation tracking
+    /// do; angular velocities and moments are unaffected.
+    pub track_orientation: bool,
     /// Keep the energy ledger (and with it the energy-growth guard).
     pub track_energy: bool,
     /// Energy-growth guard: the run stops when kinetic plus stored energy exceeds the energy
@@ -52,6 +57,7 @@ impl<D: Dim> Default for WorldConfig<D> {
             safety_factor: DEFAULT_SAFETY,
             time_step_check_interval: 10,
             rotation: true,
+            track_orientation: true,
             track_energy: true,
             energy_tolerance: 1.0,
             max_initial_overlap: 0.01,
@@ -583,6 +589,7 @@ impl<D: Dim> World<D> {
             gravity: self.config.gravity,
             alpha: self.config.local_damping,
             rotation: self.config.rotation,
+            orientation: self.config.track_orientation,
             pass,
             step: self.step,
             first: self.step == 0,
@@ -698,7 +705,7 @@ impl<D: Dim> World<D> {
                     accel: &mut self.accel,
                     angular_accel: &mut self.angular_accel,
                 };
-                verlet_drift::<D>(cols, self.dt, self.config.rotation);
+                verlet_drift::<D>(cols, self.dt, self.config.rotation, self.config.track_orientation);
                 self.wrap_positions();
                 self.time += self.dt;
                 self.step += 1;

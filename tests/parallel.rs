@@ -1,0 +1,123 @@
+//! Threads change nothing: a dynamic scene (spheres and discs thrown into a periodic box with
+//! a floor, so that contacts form, slide and break) run on one thread and on two gives the
+//! same state, bit for bit, at every checkpoint: positions, velocities, spins, orientations,
+//! contact states and forces, wall loads and the energy ledger (compared as restart bytes,
+//! which hold all of them).
+#![cfg(all(feature = "parallel", feature = "serde"))]
+
+use dem::contact::packing::{random_placement, BoxRegion, UniformRadii};
+use dem::parallel::with_threads;
+use dem::prelude::*;
+
+/// `count` particles at random in a periodic box with a floor, with seeded random velocities
+/// and spins.
+fn scene<D: WallDim>(count: usize, side: f64) -> Simulation<D, ContactStage<D, LinearLaw>> {
+    let up = D::DIM - 1;
+    let mut gravity = D::Vector::ZERO;
+    gravity.set(up, -9.81);
+    let mut world = World::new(WorldConfig::<D> {
+        gravity,
+        ..WorldConfig::default()
+    })
+    .unwrap();
+    let mut periodic = Periodic::NONE;
+    let mut lo = D::Vector::ZERO;
+    let mut hi = D::Vector::ZERO;
+    for axis in 0..up {
+        periodic = periodic.with_axis(axis, 0.0, side).unwrap();
+        hi.set(axis, side);
+    }
+    lo.set(up, 0.3);
+    hi.set(up, 0.5 * side);
+    world.set_periodic(periodic).unwrap();
+    let region = BoxRegion::<D>::new(lo, hi).unwrap();
+    let radii = UniformRadii::new(0.2, 0.3).unwrap();
+    let placed = random_placement::<D, _>(&region, radii, count, 0.0, 11, 1000).unwrap();
+    let mut seed = 0x9e3779b97f4a7c15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let descs: Vec<_> = placed
+        .iter()
+        .map(|&(x, r)| {
+            let mut v = D::Vector::ZERO;
+            for k in 0..D::DIM {
+                v.set(k, 4.0 * next());
+            }
+            let mut w = D::Angular::ZERO;
+            for k in 0..D::ANGULAR_DOF {
+                w.set(k, 10.0 * next());
+            }
+            ParticleDesc::with_density(x, r, 2500.0).velocity(v).angular_velocity(w)
+        })
+        .collect();
+    world.add_particles(descs).unwrap();
+    let law = LinearParams::new(1e7, 4e6, 0.5)
+        .unwrap()
+        .with_normal_damping(Dashpot::CriticalRatio(0.2))
+        .unwrap();
+    // A wide skin gives many candidate pairs, so that the parallel kernel is used (it takes
+    // over from 2048 pairs up).
+    let settings = ContactSettings {
+        skin_fraction: 1.0,
+        ..ContactSettings::default()
+    };
+    let mut contacts = ContactStage::new(LinearLaw, PairTable::uniform(law))
+        .with_settings(settings)
+        .unwrap();
+    contacts
+        .add_wall(D::half_space(D::Vector::ZERO, D::unit(up)).unwrap(), 0)
+        .unwrap();
+    Simulation::new(world, contacts)
+}
+
+/// Runs `checkpoints` x `every` steps on `threads` threads; returns the restart bytes at each
+/// checkpoint and how many pairs changed from touching to apart or back along the way.
+fn run<D: WallDim>(threads: usize, count: usize, side: f64, checkpoints: usize, every: u64) -> (Vec<Vec<u8>>, usize) {
+    with_threads(threads, || {
+        let mut sim = scene::<D>(count, side);
+        let mut states = Vec::new();
+        let mut changes = 0;
+        let mut before = std::collections::BTreeSet::new();
+        for _ in 0..checkpoints {
+            for _ in 0..every {
+                sim.step().unwrap();
+                let now: std::collections::BTreeSet<(u32, u32)> =
+                    sim.stages.particle_contacts().contacts().map(|(p, _)| p).collect();
+                changes += now.symmetric_difference(&before).count();
+                before = now;
+                assert!(
+                    sim.stages.particle_contacts().pairs().len() >= 2048,
+                    "too few pairs to go parallel"
+                );
+            }
+            states.push(dem::restart::save(&sim).unwrap());
+        }
+        let e = sim.world.energy();
+        assert!(e.friction > 0.0, "contacts slid: {e:?}");
+        (states, changes)
+    })
+    .unwrap()
+}
+
+fn same_bits<D: WallDim>(count: usize, side: f64) {
+    let (one, changes) = run::<D>(1, count, side, 3, 100);
+    let (two, _) = run::<D>(2, count, side, 3, 100);
+    assert!(changes > 500, "contacts formed and broke: {changes}");
+    for (k, (a, b)) in one.iter().zip(&two).enumerate() {
+        assert!(a == b, "{}D state differs after {} steps", D::DIM, (k + 1) * 100);
+    }
+}
+
+#[test]
+fn one_and_two_threads_give_the_same_bits_3d() {
+    same_bits::<D3>(3000, 13.0);
+}
+
+#[test]
+fn one_and_two_threads_give_the_same_bits_2d() {
+    same_bits::<D2>(3000, 70.0);
+}

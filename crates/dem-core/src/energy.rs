@@ -54,6 +54,21 @@ pub(crate) struct StepSums {
 }
 
 impl StepSums {
+    /// Adds the sums of another part of the particles.
+    pub(crate) fn combine(&mut self, o: &StepSums) {
+        self.kinetic_shadow += o.kinetic_shadow;
+        self.kinetic_half += o.kinetic_half;
+        for (a, b) in [
+            (&mut self.gravity, o.gravity),
+            (&mut self.applied, o.applied),
+            (&mut self.damping, o.damping),
+            (&mut self.stages_on_fixed, o.stages_on_fixed),
+        ] {
+            a.0 += b.0;
+            a.1 += b.1;
+        }
+    }
+
     #[inline]
     pub(crate) fn add(a: &mut (f64, f64), f: f64, v_minus: f64, v_plus: f64, half_dt: f64) {
         a.0 += half_dt * f * v_minus;

@@ -26,6 +26,7 @@ use crate::dim::{Dim, Vector};
 use crate::energy::StepSums;
 use crate::error::StepError;
 use crate::particles::Fixity;
+use crate::periodic::Periodic;
 
 /// Choice of time integrator. See the module docs.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
@@ -61,6 +62,8 @@ pub(crate) struct PassParams<D: Dim> {
     pub rotation: bool,
     /// Integrate orientations (off: they stay as they are; angular velocities still evolve).
     pub orientation: bool,
+    /// Positions are wrapped into this box after they move.
+    pub periodic: Periodic,
     pub pass: Pass,
     pub step: u64,
     /// The first step of a run: the stored velocities are at t (not t - dt/2), so the
@@ -136,13 +139,133 @@ fn dof<const TRACK: bool>(
     a
 }
 
-/// Applies one integration pass to every particle. Returns the ledger's sums (zero unless
-/// `TRACK`). Stops at the first particle whose new state is not finite.
+/// Particles per chunk of an integration pass: the ledger's sums are taken per chunk and added
+/// in chunk order, whatever the number of threads.
+const CHUNK: usize = 2048;
+
+impl<'a, D: Dim> PassColumns<'a, D> {
+    fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// The first `mid` particles and the rest; empty columns stay empty on both sides.
+    fn split_at(self, mid: usize) -> (Self, Self) {
+        fn cut<T>(s: &mut [T], mid: usize) -> (&mut [T], &mut [T]) {
+            if s.is_empty() {
+                (Default::default(), Default::default())
+            } else {
+                s.split_at_mut(mid)
+            }
+        }
+        fn cut_ref<T>(s: &[T], mid: usize) -> (&[T], &[T]) {
+            if s.is_empty() {
+                (s, s)
+            } else {
+                s.split_at(mid)
+            }
+        }
+        let (position, position_b) = cut(self.position, mid);
+        let (velocity, velocity_b) = cut(self.velocity, mid);
+        let (rotation, rotation_b) = cut(self.rotation, mid);
+        let (angular_velocity, angular_velocity_b) = cut(self.angular_velocity, mid);
+        let (mass, mass_b) = cut_ref(self.mass, mid);
+        let (inertia, inertia_b) = cut_ref(self.inertia, mid);
+        let (fixity, fixity_b) = cut_ref(self.fixity, mid);
+        let (force, force_b) = cut_ref(self.force, mid);
+        let (moment, moment_b) = cut_ref(self.moment, mid);
+        let (applied_force, applied_force_b) = cut_ref(self.applied_force, mid);
+        let (applied_moment, applied_moment_b) = cut_ref(self.applied_moment, mid);
+        let (previous, previous_b) = cut(self.previous, mid);
+        let (accel, accel_b) = cut(self.accel, mid);
+        let (angular_accel, angular_accel_b) = cut(self.angular_accel, mid);
+        (
+            Self {
+                position,
+                velocity,
+                rotation,
+                angular_velocity,
+                mass,
+                inertia,
+                fixity,
+                force,
+                moment,
+                applied_force,
+                applied_moment,
+                previous,
+                accel,
+                angular_accel,
+            },
+            Self {
+                position: position_b,
+                velocity: velocity_b,
+                rotation: rotation_b,
+                angular_velocity: angular_velocity_b,
+                mass: mass_b,
+                inertia: inertia_b,
+                fixity: fixity_b,
+                force: force_b,
+                moment: moment_b,
+                applied_force: applied_force_b,
+                applied_moment: applied_moment_b,
+                previous: previous_b,
+                accel: accel_b,
+                angular_accel: angular_accel_b,
+            },
+        )
+    }
+
+    /// The columns cut into chunks of [`CHUNK`] particles, each with the index of its first.
+    fn chunks(self) -> impl Iterator<Item = (usize, Self)> {
+        let mut rest = Some(self);
+        let mut offset = 0;
+        std::iter::from_fn(move || {
+            let r = rest.take().filter(|r| r.len() > 0)?;
+            let take = CHUNK.min(r.len());
+            let (head, tail) = r.split_at(take);
+            let first = offset;
+            offset += take;
+            rest = Some(tail);
+            Some((first, head))
+        })
+    }
+}
+
+/// Applies one integration pass to every particle, wrapping positions into the periodic box.
+/// Returns the ledger's sums (zero unless `TRACK`). Stops at the first particle whose new
+/// state is not finite. With the `parallel` feature and several threads, chunks run on rayon's
+/// threads; the result is the same bits either way.
 pub(crate) fn integrate<D: Dim, const TRACK: bool>(
     c: PassColumns<'_, D>,
     prm: &PassParams<D>,
 ) -> Result<StepSums, StepError> {
+    let mut total = StepSums::default();
+    #[cfg(feature = "parallel")]
+    if rayon::current_num_threads() > 1 && c.len() >= 2 * CHUNK {
+        use rayon::prelude::*;
+        let chunks: Vec<(usize, PassColumns<'_, D>)> = c.chunks().collect();
+        let parts: Vec<Result<StepSums, StepError>> = chunks
+            .into_par_iter()
+            .map(|(first, chunk)| integrate_chunk::<D, TRACK>(chunk, prm, first))
+            .collect();
+        for part in parts {
+            total.combine(&part?);
+        }
+        return Ok(total);
+    }
+    for (first, chunk) in c.chunks() {
+        total.combine(&integrate_chunk::<D, TRACK>(chunk, prm, first)?);
+    }
+    Ok(total)
+}
+
+/// [`integrate`] on one chunk whose first particle has index `first`.
+fn integrate_chunk<D: Dim, const TRACK: bool>(
+    c: PassColumns<'_, D>,
+    prm: &PassParams<D>,
+    first: usize,
+) -> Result<StepSums, StepError> {
     let mut sums = StepSums::default();
+    let wrap = prm.periodic.is_periodic();
     let dt = prm.dt;
     let n = c.position.len();
     let has_applied = !c.applied_force.is_empty();
@@ -182,7 +305,7 @@ pub(crate) fn integrate<D: Dim, const TRACK: bool>(
             a
         };
         if !(a.all_finite()) {
-            return Err(non_finite(prm.step, i, "force"));
+            return Err(non_finite(prm.step, first + i, "force"));
         }
         match prm.pass {
             Pass::Leapfrog => {
@@ -207,11 +330,14 @@ pub(crate) fn integrate<D: Dim, const TRACK: bool>(
                 c.accel[i] = a;
             }
         }
+        if wrap {
+            wrap_one(&prm.periodic, &mut c.position[i], c.previous.get_mut(i));
+        }
         if !c.velocity[i].all_finite() {
-            return Err(non_finite(prm.step, i, "velocity"));
+            return Err(non_finite(prm.step, first + i, "velocity"));
         }
         if !c.position[i].all_finite() {
-            return Err(non_finite(prm.step, i, "position"));
+            return Err(non_finite(prm.step, first + i, "position"));
         }
         if !prm.rotation {
             continue;
@@ -245,7 +371,7 @@ pub(crate) fn integrate<D: Dim, const TRACK: bool>(
             al
         };
         if !al.all_finite() {
-            return Err(non_finite(prm.step, i, "moment"));
+            return Err(non_finite(prm.step, first + i, "moment"));
         }
         match prm.pass {
             Pass::Leapfrog | Pass::PositionVerlet => {
@@ -261,26 +387,41 @@ pub(crate) fn integrate<D: Dim, const TRACK: bool>(
             }
         }
         if !c.angular_velocity[i].all_finite() {
-            return Err(non_finite(prm.step, i, "angular velocity"));
+            return Err(non_finite(prm.step, first + i, "angular velocity"));
         }
         if !D::rotation_finite(c.rotation[i]) {
-            return Err(non_finite(prm.step, i, "orientation"));
+            return Err(non_finite(prm.step, first + i, "orientation"));
         }
     }
     Ok(sums)
 }
 
 /// The first half of a velocity-Verlet step: v += dt/2 a; x += dt v (and the same for rotation).
-pub(crate) fn verlet_drift<D: Dim>(c: PassColumns<'_, D>, dt: f64, rotation: bool, orientation: bool) {
+/// Positions are wrapped into the periodic box.
+pub(crate) fn verlet_drift<D: Dim>(c: PassColumns<'_, D>, prm: &PassParams<D>) {
+    let (dt, rotation, orientation) = (prm.dt, prm.rotation, prm.orientation);
     for i in 0..c.position.len() {
         c.velocity[i] += c.accel[i] * (0.5 * dt);
         c.position[i] += c.velocity[i] * dt;
+        wrap_one(&prm.periodic, &mut c.position[i], None);
         if rotation {
             c.angular_velocity[i] += c.angular_accel[i] * (0.5 * dt);
             if orientation {
                 c.rotation[i] = D::rotate(c.rotation[i], c.angular_velocity[i], dt);
             }
         }
+    }
+}
+
+/// Moves `x` into the periodic box, and `previous` (position Verlet's last position) with it.
+#[inline]
+fn wrap_one<V: Vector>(periodic: &Periodic, x: &mut V, previous: Option<&mut V>) {
+    let w = periodic.wrap(*x);
+    if w != *x {
+        if let Some(p) = previous {
+            *p += w - *x;
+        }
+        *x = w;
     }
 }
 

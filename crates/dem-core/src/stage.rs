@@ -24,12 +24,21 @@ pub struct ForceBuffers<D: Dim> {
 
 impl<D: Dim> ForceBuffers<D> {
     pub(crate) fn reset(&mut self, n: usize, rotation: bool) {
-        self.force.clear();
         self.force.resize(n, D::Vector::default());
-        self.moment.clear();
-        if rotation {
-            self.moment.resize(n, D::Angular::default());
+        self.moment.resize(if rotation { n } else { 0 }, D::Angular::default());
+        #[cfg(feature = "parallel")]
+        if rayon::current_num_threads() > 1 && n >= 8192 {
+            use rayon::prelude::*;
+            self.force
+                .par_chunks_mut(4096)
+                .for_each(|c| c.fill(D::Vector::default()));
+            self.moment
+                .par_chunks_mut(4096)
+                .for_each(|c| c.fill(D::Angular::default()));
+            return;
         }
+        self.force.fill(D::Vector::default());
+        self.moment.fill(D::Angular::default());
     }
 }
 

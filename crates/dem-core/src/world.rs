@@ -384,25 +384,6 @@ impl<D: Dim> World<D> {
         Ok(())
     }
 
-    /// Moves particles that left the periodic box back in by whole periods (the previous
-    /// positions of position Verlet move with them).
-    fn wrap_positions(&mut self) {
-        let p = &mut self.particles;
-        if !p.periodic.is_periodic() {
-            return;
-        }
-        let shift_previous = self.previous.len() == p.position.len();
-        for (i, x) in p.position.iter_mut().enumerate() {
-            let w = p.periodic.wrap(*x);
-            if w != *x {
-                if shift_previous {
-                    self.previous[i] += w - *x;
-                }
-                *x = w;
-            }
-        }
-    }
-
     /// Multiplies every radius by `factor` (> 0), keeping each particle's density: masses scale
     /// by factor^DIM (2D: per unit thickness) and moments of inertia by factor^(DIM + 2). This is
     /// PFC's radius expansion; it creates overlaps on purpose, so none is checked.
@@ -583,17 +564,22 @@ impl<D: Dim> World<D> {
         stages.accumulate(&ctx, &mut self.forces)
     }
 
-    fn pass(&mut self, pass: Pass) -> Result<StepSums, StepError> {
-        let prm = PassParams::<D> {
+    fn pass_params(&self, pass: Pass) -> PassParams<D> {
+        PassParams::<D> {
             dt: self.dt,
             gravity: self.config.gravity,
             alpha: self.config.local_damping,
             rotation: self.config.rotation,
             orientation: self.config.track_orientation,
+            periodic: self.particles.periodic,
             pass,
             step: self.step,
             first: self.step == 0,
-        };
+        }
+    }
+
+    fn pass(&mut self, pass: Pass) -> Result<StepSums, StepError> {
+        let prm = self.pass_params(pass);
         let p = &mut self.particles;
         let cols = PassColumns::<D> {
             position: &mut p.position,
@@ -688,6 +674,7 @@ impl<D: Dim> World<D> {
             }
 
             Integrator::VelocityVerlet => {
+                let prm = self.pass_params(Pass::VerletFinish);
                 let p = &mut self.particles;
                 let cols = PassColumns::<D> {
                     position: &mut p.position,
@@ -705,8 +692,7 @@ impl<D: Dim> World<D> {
                     accel: &mut self.accel,
                     angular_accel: &mut self.angular_accel,
                 };
-                verlet_drift::<D>(cols, self.dt, self.config.rotation, self.config.track_orientation);
-                self.wrap_positions();
+                verlet_drift::<D>(cols, &prm);
                 self.time += self.dt;
                 self.step += 1;
                 self.compute_forces(stages)?;
@@ -715,7 +701,6 @@ impl<D: Dim> World<D> {
                 return Ok(());
             }
         };
-        self.wrap_positions();
         self.book(&sums, stages)?;
         self.time += self.dt;
         self.step += 1;

@@ -15,7 +15,7 @@ use serde::Serialize;
 use std::path::Path;
 
 /// Format version written, and the only one read.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const MAGIC: &[u8; 8] = b"DEMRST\0\0";
 const HEADER: usize = 8 + 4 + 8 + 4;
 

@@ -27,7 +27,6 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
     pub settings: &'a ContactSettings,
     pub particles: &'a Particles<D>,
     pub rotation: bool,
-    pub track: bool,
     pub dt: f64,
     pub step: u64,
 }
@@ -86,7 +85,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     /// Evaluates pair `(i, j)`: updates its state, contact flag and stored force (zero when
     /// apart), books its energy into `energy`, and returns its moments when it touches.
     #[inline(always)]
-    fn contact<const PERIODIC: bool>(
+    fn contact<const PERIODIC: bool, const TRACK: bool>(
         &self,
         (i, j): (u32, u32),
         state: &mut L::State,
@@ -115,11 +114,13 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let dist = dist2.sqrt();
         let overlap = reach - dist;
         let normal = if dist > 0.0 { d * (1.0 / dist) } else { D::unit(0) };
-        let arm_i = normal * (r[i] - 0.5 * overlap);
-        let arm_j = normal * -(r[j] - 0.5 * overlap);
+        // Lever arms from the centres to the contact point: arm_i = l_i n, arm_j = -l_j n.
+        let lever_i = r[i] - 0.5 * overlap;
+        let lever_j = r[j] - 0.5 * overlap;
         let mut rel = v[j] - v[i];
         if self.rotation {
-            rel += D::spin_velocity(w[j], arm_j) - D::spin_velocity(w[i], arm_i);
+            // w_j x arm_j - w_i x arm_i = -(l_i w_i + l_j w_j) x n: one cross product.
+            rel -= D::spin_velocity(w[i] * lever_i + w[j] * lever_j, normal);
         }
         let smaller = r[i].min(r[j]);
         if overlap > self.settings.max_overlap_fraction * smaller {
@@ -146,18 +147,20 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let res = self.law.force(self.params.get(mat[i], mat[j]), &input, state);
         *touching = true;
         *force = res.force;
-        if self.track {
+        if TRACK {
             book(energy, &res);
         }
         Ok(Some(if self.rotation {
-            (D::cross(arm_i, res.force), D::cross(arm_j, res.force))
+            // arm x F for both arms from the one product n x F.
+            let nf = D::cross(normal, res.force);
+            (nf * lever_i, nf * -lever_j)
         } else {
             (D::Angular::ZERO, D::Angular::ZERO)
         }))
     }
 
     /// One thread: evaluates every pair and scatters its force and moments.
-    pub fn serial<const PERIODIC: bool>(
+    pub fn serial<const PERIODIC: bool, const TRACK: bool>(
         &self,
         table: &mut ContactTable<L::State, D::Vector>,
         out: &mut ForceBuffers<D>,
@@ -168,8 +171,13 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             let mut part = StageEnergy::default();
             for k in start..(start + CHUNK).min(t.pairs.len()) {
                 let (i, j) = t.pairs[k];
-                let touch =
-                    self.contact::<PERIODIC>((i, j), &mut t.state[k], &mut t.touching[k], &mut t.force[k], &mut part)?;
+                let touch = self.contact::<PERIODIC, TRACK>(
+                    (i, j),
+                    &mut t.state[k],
+                    &mut t.touching[k],
+                    &mut t.force[k],
+                    &mut part,
+                )?;
                 if let Some((mi, mj)) = touch {
                     let (i, j) = (i as usize, j as usize);
                     let f = t.force[k];
@@ -190,7 +198,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     /// `moments`, then gathers per particle in the scatter's order (same bits as
     /// [`PairKernel::serial`]). `incidence` must index the table's pairs.
     #[cfg(feature = "parallel")]
-    pub fn parallel<const PERIODIC: bool>(
+    pub fn parallel<const PERIODIC: bool, const TRACK: bool>(
         &self,
         table: &mut ContactTable<L::State, D::Vector>,
         moments: &mut Vec<Moments<D>>,
@@ -211,8 +219,13 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             .map(|((((pairs, state), touching), force), moments)| {
                 let mut part = StageEnergy::default();
                 for k in 0..pairs.len() {
-                    let touch =
-                        self.contact::<PERIODIC>(pairs[k], &mut state[k], &mut touching[k], &mut force[k], &mut part)?;
+                    let touch = self.contact::<PERIODIC, TRACK>(
+                        pairs[k],
+                        &mut state[k],
+                        &mut touching[k],
+                        &mut force[k],
+                        &mut part,
+                    )?;
                     if let Some(m) = touch {
                         moments[k] = m;
                     }

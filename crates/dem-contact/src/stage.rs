@@ -73,26 +73,49 @@ struct NeighbourList<V> {
     /// The particles' revision at the last build.
     revision: u64,
     skin: f64,
+    /// A bound on the largest move of a particle since the last build (m).
+    drift: f64,
     rebuilds: u64,
     #[cfg_attr(feature = "serde", serde(skip))]
     scratch: Vec<(u32, u32)>,
 }
 
 impl<V: Vector> NeighbourList<V> {
-    fn needs_rebuild(&self, position: &[V], revision: u64, periodic: &Periodic) -> bool {
+    /// True when some particle may have moved more than half the skin since the last build.
+    /// `moved` bounds the motion since the last call (see [`StageContext::moved`]); while the
+    /// bounds add up to less than half the skin no position is read.
+    fn needs_rebuild(&mut self, position: &[V], revision: u64, periodic: &Periodic, moved: f64) -> bool {
         if self.reference.len() != position.len() || self.revision != revision {
             return true;
         }
-        let limit = 0.25 * self.skin * self.skin;
-        let moved = |(x, r): (&V, &V)| periodic.minimum_image(*x - *r).norm_squared() > limit;
-        if periodic.is_periodic() {
-            position.iter().zip(&self.reference).any(moved)
-        } else {
-            position
-                .iter()
-                .zip(&self.reference)
-                .any(|(x, r)| (*x - *r).norm_squared() > limit)
+        self.drift += moved;
+        if self.drift <= 0.5 * self.skin {
+            return false;
         }
+        let wrapped = periodic.is_periodic();
+        let moved2 = |(x, r): (&V, &V)| {
+            let d = *x - *r;
+            let d = if wrapped { periodic.minimum_image(d) } else { d };
+            d.norm_squared()
+        };
+        #[cfg(feature = "parallel")]
+        let largest = if rayon::current_num_threads() > 1 && position.len() >= 4096 {
+            use rayon::prelude::*;
+            position
+                .par_iter()
+                .zip(&self.reference)
+                .map(moved2)
+                .reduce(|| 0.0, f64::max)
+        } else {
+            position.iter().zip(&self.reference).map(moved2).fold(0.0, f64::max)
+        };
+        #[cfg(not(feature = "parallel"))]
+        let largest = position.iter().zip(&self.reference).map(moved2).fold(0.0, f64::max);
+        if largest > 0.25 * self.skin * self.skin {
+            return true;
+        }
+        self.drift = largest.sqrt();
+        false
     }
 }
 
@@ -357,13 +380,13 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
         self.list.reference.clear();
         self.list.reference.extend_from_slice(x);
         self.list.revision = p.revision();
+        self.list.drift = 0.0;
         self.list.rebuilds += 1;
         Ok(())
     }
 
     /// The particle-particle contacts of one force evaluation (see [`crate::kernel`]): on
     /// rayon's threads when there are several (feature `parallel`), with the same bits.
-    /// Periodicity is a compile-time branch, so a scene without it does not pay for it.
     fn particle_pairs(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
         let p = ctx.particles;
         let kernel = PairKernel {
@@ -372,29 +395,30 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             settings: &self.settings,
             particles: p,
             rotation: ctx.rotation,
-            track: ctx.track_energy,
             dt: ctx.dt,
             step: ctx.step,
         };
-        let periodic = p.periodic().is_periodic();
         let (table, energy) = (&mut self.particle_contacts, &mut self.energy);
+        // Periodicity and the energy account are compile-time branches of the kernel.
+        macro_rules! run {
+            ($method:ident, $($arg:expr),*) => {
+                match (p.periodic().is_periodic(), ctx.track_energy) {
+                    (false, false) => kernel.$method::<false, false>($($arg),*),
+                    (false, true) => kernel.$method::<false, true>($($arg),*),
+                    (true, false) => kernel.$method::<true, false>($($arg),*),
+                    (true, true) => kernel.$method::<true, true>($($arg),*),
+                }
+            };
+        }
         #[cfg(feature = "parallel")]
         if rayon::current_num_threads() > 1 && table.pairs.len() >= 2 * crate::kernel::CHUNK {
             if self.incidence.built_for != Some(self.list.rebuilds) {
                 self.incidence.build(&table.pairs, p.len(), self.list.rebuilds);
             }
             let (m, inc) = (&mut self.moments, &self.incidence);
-            return if periodic {
-                kernel.parallel::<true>(table, m, inc, out, energy)
-            } else {
-                kernel.parallel::<false>(table, m, inc, out, energy)
-            };
+            return run!(parallel, table, m, inc, out, energy);
         }
-        if periodic {
-            kernel.serial::<true>(table, out, energy)
-        } else {
-            kernel.serial::<false>(table, out, energy)
-        }
+        run!(serial, table, out, energy)
     }
 
     /// Contacts found by testing every pair and every wall against every particle: the
@@ -435,7 +459,9 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
             }
         }
         if self.settings.rebuild_every_step
-            || self.list.needs_rebuild(p.position(), p.revision(), p.periodic())
+            || self
+                .list
+                .needs_rebuild(p.position(), p.revision(), p.periodic(), ctx.moved)
             || self.walls_need_rebuild()
         {
             self.rebuild(p)?;
@@ -544,7 +570,10 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
     fn add_stiffness(&mut self, p: &Particles<D>, kt: &mut [f64], kr: &mut [f64]) {
         // A rebuild fails only on an unknown material id: the next `accumulate` reports it,
         // and no stiffness can be looked up for it here.
-        if self.list.needs_rebuild(p.position(), p.revision(), p.periodic()) && self.rebuild(p).is_err() {
+        let stale = self
+            .list
+            .needs_rebuild(p.position(), p.revision(), p.periodic(), f64::INFINITY);
+        if stale && self.rebuild(p).is_err() {
             return;
         }
         let (x, r, mat) = (p.position(), p.radius(), p.material());

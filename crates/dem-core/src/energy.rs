@@ -51,6 +51,9 @@ pub(crate) struct StepSums {
     pub damping: (f64, f64),
     /// Work of the stages' forces on fixed degrees of freedom (the supports' work is minus it).
     pub stages_on_fixed: (f64, f64),
+    /// Largest squared distance a particle moved in the pass (m^2), kept with or without the
+    /// ledger.
+    pub max_move2: f64,
 }
 
 impl StepSums {
@@ -58,6 +61,7 @@ impl StepSums {
     pub(crate) fn combine(&mut self, o: &StepSums) {
         self.kinetic_shadow += o.kinetic_shadow;
         self.kinetic_half += o.kinetic_half;
+        self.max_move2 = self.max_move2.max(o.max_move2);
         for (a, b) in [
             (&mut self.gravity, o.gravity),
             (&mut self.applied, o.applied),

@@ -307,15 +307,19 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
         if !(a.all_finite()) {
             return Err(non_finite(prm.step, first + i, "force"));
         }
-        match prm.pass {
+        let step = match prm.pass {
             Pass::Leapfrog => {
                 c.velocity[i] += a * kick;
-                c.position[i] += c.velocity[i] * dt;
+                let dx = c.velocity[i] * dt;
+                c.position[i] += dx;
+                dx
             }
             Pass::PositionVerlet if prm.first => {
                 c.previous[i] = c.position[i];
                 c.velocity[i] += a * kick;
-                c.position[i] += c.velocity[i] * dt;
+                let dx = c.velocity[i] * dt;
+                c.position[i] += dx;
+                dx
             }
             Pass::PositionVerlet => {
                 let x = c.position[i];
@@ -323,13 +327,19 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
                 c.previous[i] = x;
                 c.position[i] = next;
                 c.velocity[i] = (next - x) * (1.0 / dt);
+                next - x
             }
-            Pass::VerletStart => c.accel[i] = a,
+            Pass::VerletStart => {
+                c.accel[i] = a;
+                D::Vector::ZERO
+            }
             Pass::VerletFinish => {
                 c.velocity[i] += a * (0.5 * dt);
                 c.accel[i] = a;
+                D::Vector::ZERO
             }
-        }
+        };
+        sums.max_move2 = sums.max_move2.max(step.norm_squared());
         if wrap {
             wrap_one(&prm.periodic, &mut c.position[i], c.previous.get_mut(i));
         }
@@ -397,12 +407,15 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
 }
 
 /// The first half of a velocity-Verlet step: v += dt/2 a; x += dt v (and the same for rotation).
-/// Positions are wrapped into the periodic box.
-pub(crate) fn verlet_drift<D: Dim>(c: PassColumns<'_, D>, prm: &PassParams<D>) {
+/// Positions are wrapped into the periodic box. Returns the largest squared move.
+pub(crate) fn verlet_drift<D: Dim>(c: PassColumns<'_, D>, prm: &PassParams<D>) -> f64 {
     let (dt, rotation, orientation) = (prm.dt, prm.rotation, prm.orientation);
+    let mut max_move2: f64 = 0.0;
     for i in 0..c.position.len() {
         c.velocity[i] += c.accel[i] * (0.5 * dt);
-        c.position[i] += c.velocity[i] * dt;
+        let dx = c.velocity[i] * dt;
+        c.position[i] += dx;
+        max_move2 = max_move2.max(dx.norm_squared());
         wrap_one(&prm.periodic, &mut c.position[i], None);
         if rotation {
             c.angular_velocity[i] += c.angular_accel[i] * (0.5 * dt);
@@ -411,10 +424,11 @@ pub(crate) fn verlet_drift<D: Dim>(c: PassColumns<'_, D>, prm: &PassParams<D>) {
             }
         }
     }
+    max_move2
 }
 
 /// Moves `x` into the periodic box, and `previous` (position Verlet's last position) with it.
-#[inline]
+#[inline(always)]
 fn wrap_one<V: Vector>(periodic: &Periodic, x: &mut V, previous: Option<&mut V>) {
     let w = periodic.wrap(*x);
     if w != *x {

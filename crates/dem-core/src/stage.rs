@@ -57,6 +57,10 @@ pub struct StageContext<'a, D: Dim> {
     pub rotation: bool,
     /// True when the energy ledger is on: stages then keep their energy account.
     pub track_energy: bool,
+    /// A bound on how far any particle has moved since the stages were last evaluated (m):
+    /// the sum, over the position updates since, of the largest move in each. Infinite when
+    /// unknown. A stage may skip checking its search structures while the bound stays small.
+    pub moved: f64,
 }
 
 /// The energy account of a stage (J; 2D: per unit thickness).

@@ -134,6 +134,9 @@ pub struct World<D: Dim> {
     /// Integrator state (previous positions, stored accelerations) matches the particles.
     integrator_ready: bool,
     poisoned: Option<u64>,
+    /// Sum over position updates since the stages were last evaluated of the largest distance
+    /// a particle moved in each (m): a bound on how far any particle has moved since then.
+    moved: f64,
     #[cfg_attr(feature = "serde", serde(skip))]
     stiffness_t: Vec<f64>,
     #[cfg_attr(feature = "serde", serde(skip))]
@@ -160,6 +163,7 @@ impl<D: Dim> World<D> {
             angular_accel: Vec::new(),
             integrator_ready: false,
             poisoned: None,
+            moved: f64::INFINITY,
             stiffness_t: Vec::new(),
             stiffness_r: Vec::new(),
         })
@@ -560,8 +564,11 @@ impl<D: Dim> World<D> {
             time: self.time,
             rotation: self.config.rotation,
             track_energy: self.config.track_energy,
+            moved: self.moved,
         };
-        stages.accumulate(&ctx, &mut self.forces)
+        let r = stages.accumulate(&ctx, &mut self.forces);
+        self.moved = 0.0;
+        r
     }
 
     fn pass_params(&self, pass: Pass) -> PassParams<D> {
@@ -597,11 +604,13 @@ impl<D: Dim> World<D> {
             accel: &mut self.accel,
             angular_accel: &mut self.angular_accel,
         };
-        if self.config.track_energy {
+        let sums = if self.config.track_energy {
             integrate::<D, true>(cols, &prm)
         } else {
             integrate::<D, false>(cols, &prm)
-        }
+        }?;
+        self.moved += sums.max_move2.sqrt();
+        Ok(sums)
     }
 
     fn book<S: ForceStage<D>>(&mut self, sums: &StepSums, stages: &mut S) -> Result<(), StepError> {
@@ -692,7 +701,7 @@ impl<D: Dim> World<D> {
                     accel: &mut self.accel,
                     angular_accel: &mut self.angular_accel,
                 };
-                verlet_drift::<D>(cols, &prm);
+                self.moved += verlet_drift::<D>(cols, &prm).sqrt();
                 self.time += self.dt;
                 self.step += 1;
                 self.compute_forces(stages)?;

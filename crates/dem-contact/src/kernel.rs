@@ -15,7 +15,7 @@ use crate::law::{ContactInput, ContactLaw, ContactOutput};
 use crate::pairs::PairTable;
 use crate::stage::ContactSettings;
 use crate::table::ContactTable;
-use dem_core::{Dim, ForceBuffers, Particles, StageEnergy, StepError, Vector};
+use dem_core::{Dim, ForceBuffers, Particles, Periodic, StageEnergy, StepError, Vector};
 
 /// Pairs per chunk of the energy partial sums (and of the parallel work).
 pub(crate) const CHUNK: usize = 1024;
@@ -26,6 +26,8 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
     pub params: &'a PairTable<L::Params>,
     pub settings: &'a ContactSettings,
     pub particles: &'a Particles<D>,
+    /// The particles' periodic box, copied so that the loop keeps it in registers.
+    pub periodic: Periodic,
     pub rotation: bool,
     pub dt: f64,
     pub step: u64,
@@ -98,7 +100,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let (i, j) = (i as usize, j as usize);
         let mut d = x[j] - x[i];
         if PERIODIC {
-            d = p.periodic().minimum_image(d);
+            d = self.periodic.minimum_image(d);
         }
         let reach = r[i] + r[j];
         let dist2 = d.norm_squared();

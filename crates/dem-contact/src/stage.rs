@@ -394,6 +394,7 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             params: &self.params,
             settings: &self.settings,
             particles: p,
+            periodic: *p.periodic(),
             rotation: ctx.rotation,
             dt: ctx.dt,
             step: ctx.step,

@@ -25,15 +25,29 @@ pub struct Period {
 }
 
 /// Which axes are periodic, and their periods. The default has none.
-#[derive(Copy, Clone, Debug, Default, PartialEq)]
+///
+/// A non-periodic axis is stored with an infinite period (and lower bound), so that the
+/// minimum image and the wrap need no test of which axes are periodic: the comparisons with
+/// an infinite bound are always false.
+#[derive(Copy, Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Periodic {
-    axes: [Option<Period>; 3],
+    lo: [f64; 3],
+    length: [f64; 3],
+}
+
+impl Default for Periodic {
+    fn default() -> Self {
+        Self::NONE
+    }
 }
 
 impl Periodic {
     /// No periodic axis.
-    pub const NONE: Periodic = Periodic { axes: [None; 3] };
+    pub const NONE: Periodic = Periodic {
+        lo: [f64::NEG_INFINITY; 3],
+        length: [f64::INFINITY; 3],
+    };
 
     /// Makes `axis` periodic over [`lo`, `lo + length`).
     pub fn with_axis(mut self, axis: usize, lo: f64, length: f64) -> Result<Self, InputError> {
@@ -45,51 +59,58 @@ impl Periodic {
         }
         finite("periodic lower bound", lo)?;
         positive("period", length)?;
-        self.axes[axis] = Some(Period { lo, length });
+        finite("period", length)?;
+        self.lo[axis] = lo;
+        self.length[axis] = length;
         Ok(self)
     }
 
     /// True when some axis is periodic.
     #[inline]
     pub fn is_periodic(&self) -> bool {
-        self.axes.iter().any(Option::is_some)
+        self.length.iter().any(|l| l.is_finite())
     }
 
     /// The period of `axis`, if it is periodic.
     pub fn axis(&self, axis: usize) -> Option<Period> {
-        self.axes.get(axis).copied().flatten()
+        let length = *self.length.get(axis)?;
+        length.is_finite().then(|| Period {
+            lo: self.lo[axis],
+            length,
+        })
     }
 
     /// Checks that the periodic axes exist in a space of `dims` dimensions and that their
     /// values are valid (for states read from outside).
     pub fn validate(&self, dims: usize) -> Result<(), InputError> {
-        for (k, p) in self.axes.iter().enumerate() {
-            if let Some(p) = p {
-                if k >= dims {
-                    return Err(InputError::InvalidShape {
-                        what: "periodic axis",
-                        detail: format!("axis {k} in a {dims}D space"),
-                    });
-                }
-                finite("periodic lower bound", p.lo)?;
-                positive("period", p.length)?;
+        for k in 0..3 {
+            let (lo, length) = (self.lo[k], self.length[k]);
+            if lo == f64::NEG_INFINITY && length == f64::INFINITY {
+                continue;
             }
+            if k >= dims {
+                return Err(InputError::InvalidShape {
+                    what: "periodic axis",
+                    detail: format!("axis {k} in a {dims}D space"),
+                });
+            }
+            finite("periodic lower bound", lo)?;
+            positive("period", length)?;
+            finite("period", length)?;
         }
         Ok(())
     }
 
     /// The minimum image of a separation `d` between two positions inside the box.
-    #[inline]
+    #[inline(always)]
     pub fn minimum_image<V: Vector>(&self, mut d: V) -> V {
         for k in 0..V::N {
-            if let Some(p) = self.axes[k] {
-                let c = d.get(k);
-                let half = 0.5 * p.length;
-                if c > half {
-                    d.set(k, c - p.length);
-                } else if c < -half {
-                    d.set(k, c + p.length);
-                }
+            let (c, length) = (d.get(k), self.length[k]);
+            let half = 0.5 * length;
+            if c > half {
+                d.set(k, c - length);
+            } else if c < -half {
+                d.set(k, c + length);
             }
         }
         d
@@ -97,20 +118,18 @@ impl Periodic {
 
     /// `x` moved by whole periods into the box; unchanged along non-periodic axes, and
     /// unchanged (bit for bit) when already inside.
-    #[inline]
+    #[inline(always)]
     pub fn wrap<V: Vector>(&self, mut x: V) -> V {
         for k in 0..V::N {
-            if let Some(p) = self.axes[k] {
-                let c = x.get(k);
-                let hi = p.lo + p.length;
-                if c < p.lo || c >= hi {
-                    let mut w = p.lo + (c - p.lo).rem_euclid(p.length);
-                    // Rounding can land exactly on the upper bound.
-                    if w >= hi {
-                        w = p.lo;
-                    }
-                    x.set(k, w);
+            let (c, lo, length) = (x.get(k), self.lo[k], self.length[k]);
+            let hi = lo + length;
+            if c < lo || c >= hi {
+                let mut w = lo + (c - lo).rem_euclid(length);
+                // Rounding can land exactly on the upper bound.
+                if w >= hi {
+                    w = lo;
                 }
+                x.set(k, w);
             }
         }
         x

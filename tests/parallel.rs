@@ -59,8 +59,8 @@ fn scene<D: WallDim>(count: usize, side: f64) -> Simulation<D, ContactStage<D, L
         .unwrap()
         .with_normal_damping(Dashpot::CriticalRatio(0.2))
         .unwrap();
-    // A wide skin gives many candidate pairs, so that the parallel kernel is used (it takes
-    // over from 2048 pairs up).
+    // A wide skin gives many candidate pairs, and so many crossing between the kernel's
+    // blocks.
     let settings = ContactSettings {
         skin_fraction: 1.0,
         ..ContactSettings::default()
@@ -103,7 +103,10 @@ fn run<D: WallDim>(threads: usize, count: usize, side: f64, checkpoints: usize, 
     .unwrap()
 }
 
+/// The kernel cuts the particles into blocks of at least 2500 that run in parallel: the scenes
+/// have more than 5000 particles, so that at least two blocks share the work.
 fn same_bits<D: WallDim>(count: usize, side: f64) {
+    assert!(count > 5000);
     let (one, changes) = run::<D>(1, count, side, 3, 100);
     let (two, _) = run::<D>(2, count, side, 3, 100);
     assert!(changes > 500, "contacts formed and broke: {changes}");
@@ -114,10 +117,10 @@ fn same_bits<D: WallDim>(count: usize, side: f64) {
 
 #[test]
 fn one_and_two_threads_give_the_same_bits_3d() {
-    same_bits::<D3>(3000, 13.0);
+    same_bits::<D3>(6000, 16.0);
 }
 
 #[test]
 fn one_and_two_threads_give_the_same_bits_2d() {
-    same_bits::<D2>(3000, 70.0);
+    same_bits::<D2>(6000, 100.0);
 }

@@ -1,24 +1,27 @@
 //! The particle-pair force kernel: overlap test, the law, and what each touching pair puts on
 //! its two particles, on one thread or on many with the same bits.
 //!
-//! On one thread the kernel scatters: pair k = (i, j) adds its force F_k to particle j and
-//! subtracts it from particle i as it goes, so each particle's total is summed in increasing k.
-//! On many threads ([`PairKernel::parallel`]) the pairs are first evaluated in chunks, each
-//! storing F_k and its two moments, and then every particle gathers its pairs in increasing k:
-//! first those where it is the second particle (they come first in the sorted table), then
-//! those where it is the first. That is the scatter's order, so the sums, and everything
-//! after them, are bit-identical for any number of threads; nothing depends on which thread
-//! finishes first. Energy sums are taken per chunk of [`CHUNK`] pairs and added in chunk
-//! order on both paths.
+//! The particles are cut into blocks of consecutive indices; how many depends on the number of
+//! particles only ([`Blocks::count_for`]), never on the number of threads. Pairs are sorted by
+//! their first particle, so each block owns a run of pairs. Two phases:
+//!
+//! 1. each block evaluates its pairs in order and adds every force and moment to its own
+//!    particles at once: to the first particle always, to the second when it lies in the same
+//!    block. A pair whose second particle lies in a later block ("crossing") keeps its moment
+//!    on that particle aside (its force is in the contact table anyway);
+//! 2. each block adds to its particles the crossing pairs that end there, in pair order.
+//!
+//! Blocks touch disjoint particles in both phases, so they run on rayon's threads (feature
+//! `parallel`) without locks, and every particle's sum is taken in the same order whatever the
+//! thread count: results are bit-identical on 1, 2 or more threads. Energy sums are per block,
+//! added in block order. With particles in spatial order (as a lattice, or after sorting by
+//! cell) few pairs cross.
 
 use crate::law::{ContactInput, ContactLaw, ContactOutput};
 use crate::pairs::PairTable;
 use crate::stage::ContactSettings;
 use crate::table::ContactTable;
 use dem_core::{Dim, ForceBuffers, Particles, Periodic, StageEnergy, StepError, Vector};
-
-/// Pairs per chunk of the energy partial sums (and of the parallel work).
-pub(crate) const CHUNK: usize = 1024;
 
 /// Everything a pair's evaluation reads.
 pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
@@ -37,49 +40,104 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
 /// particle receives the first's opposite, the second the second).
 pub(crate) type Moments<D> = (<D as Dim>::Angular, <D as Dim>::Angular);
 
-#[cfg(feature = "parallel")]
-/// Which pairs touch each particle: its pairs as first particle are a contiguous run of the
-/// sorted table; its pairs as second particle are listed here in increasing order.
+/// The block partition of the particles and the index of crossing pairs, for one pair list.
 #[derive(Clone, Debug, Default)]
-pub(crate) struct Incidence {
-    /// Pairs `first[a]..first[a + 1]` have `a` as first particle.
-    first: Vec<u32>,
-    /// `second[second_start[a]..second_start[a + 1]]` are the pairs with `a` second.
-    second_start: Vec<u32>,
-    second: Vec<u32>,
-    /// The neighbour-list build this index was made for.
-    pub built_for: Option<u64>,
+pub(crate) struct Blocks {
+    /// Particles per block (the last may have fewer).
+    size: usize,
+    /// Pairs `pair_start[b]..pair_start[b + 1]` have their first particle in block `b`.
+    pair_start: Vec<usize>,
+    /// Crossing pairs in pair order; `crossing_start[b]..` are those of block `b`.
+    crossing: Vec<u32>,
+    crossing_start: Vec<usize>,
+    /// Ranks into `crossing` of the crossing pairs ending at each particle, in pair order:
+    /// `ending[ending_start[a]..ending_start[a + 1]]`.
+    ending_start: Vec<u32>,
+    ending: Vec<u32>,
+    /// The neighbour-list build and particle count this index was made for.
+    pub built_for: Option<(u64, usize)>,
 }
 
-#[cfg(feature = "parallel")]
-impl Incidence {
-    /// Indexes `pairs` (sorted, `i < j < n`).
+impl Blocks {
+    /// Most blocks (enough for 16 threads).
+    const MAX: usize = 16;
+    /// Fewest particles per block.
+    const MIN_SIZE: usize = 2500;
+
+    /// Number of blocks for `n` particles: one per 2500, between 1 and 16.
+    pub fn count_for(n: usize) -> usize {
+        (n / Self::MIN_SIZE).clamp(1, Self::MAX)
+    }
+
+    /// Indexes `pairs` (sorted, `i < j < n`) for `n` particles.
     pub fn build(&mut self, pairs: &[(u32, u32)], n: usize, build: u64) {
-        self.first.clear();
-        self.first.resize(n + 1, 0);
-        self.second_start.clear();
-        self.second_start.resize(n + 1, 0);
-        for &(i, j) in pairs {
-            self.first[i as usize + 1] += 1;
-            self.second_start[j as usize + 1] += 1;
+        let count = Self::count_for(n);
+        self.size = n.div_ceil(count).max(1);
+        let size = self.size;
+        let block = |a: u32| a as usize / size;
+        self.pair_start.clear();
+        self.crossing.clear();
+        self.crossing_start.clear();
+        let mut k = 0;
+        for b in 0..count {
+            self.pair_start.push(k);
+            self.crossing_start.push(self.crossing.len());
+            while k < pairs.len() && block(pairs[k].0) == b {
+                if block(pairs[k].1) != b {
+                    self.crossing.push(k as u32);
+                }
+                k += 1;
+            }
+        }
+        self.pair_start.push(pairs.len());
+        self.crossing_start.push(self.crossing.len());
+        self.ending_start.clear();
+        self.ending_start.resize(n + 1, 0);
+        for &k in &self.crossing {
+            self.ending_start[pairs[k as usize].1 as usize + 1] += 1;
         }
         for a in 0..n {
-            self.first[a + 1] += self.first[a];
-            self.second_start[a + 1] += self.second_start[a];
+            self.ending_start[a + 1] += self.ending_start[a];
         }
-        self.second.clear();
-        self.second.resize(pairs.len(), 0);
-        // Fill from the back of each run, walking the pairs backwards: the runs end up in
-        // increasing pair order and `second_start` is left as it was.
-        for (k, &(_, j)) in pairs.iter().enumerate().rev() {
-            let end = &mut self.second_start[j as usize + 1];
+        self.ending.clear();
+        self.ending.resize(self.crossing.len(), 0);
+        // Fill each particle's run from its back, walking the crossing pairs backwards: runs
+        // come out in pair order, and each run's end moves down to its start.
+        for (c, &k) in self.crossing.iter().enumerate().rev() {
+            let end = &mut self.ending_start[pairs[k as usize].1 as usize + 1];
             *end -= 1;
-            self.second[*end as usize] = k as u32;
+            self.ending[*end as usize] = c as u32;
         }
-        // Each run's end moved down to its start: shift the starts back up by one slot.
-        self.second_start.rotate_left(1);
-        self.second_start[n] = pairs.len() as u32;
-        self.built_for = Some(build);
+        self.ending_start.rotate_left(1);
+        self.ending_start[n] = self.crossing.len() as u32;
+        self.built_for = Some((build, n));
+    }
+
+    fn count(&self) -> usize {
+        self.pair_start.len() - 1
+    }
+}
+
+/// One block's share of the columns.
+struct BlockColumns<'t, D: Dim, S> {
+    /// Index of the block's first particle.
+    first: usize,
+    pairs: &'t [(u32, u32)],
+    state: &'t mut [S],
+    touching: &'t mut [bool],
+    force: &'t mut [D::Vector],
+    /// Moments on the second particle of the block's crossing pairs.
+    deferred: &'t mut [D::Angular],
+    out_force: &'t mut [D::Vector],
+    out_moment: &'t mut [D::Angular],
+}
+
+/// Splits `s` at `mid`, an empty slice giving two empty ones.
+fn cut<T>(s: &mut [T], mid: usize) -> (&mut [T], &mut [T]) {
+    if s.is_empty() {
+        (Default::default(), Default::default())
+    } else {
+        s.split_at_mut(mid)
     }
 }
 
@@ -161,140 +219,165 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         }))
     }
 
-    /// One thread: evaluates every pair and scatters its force and moments.
-    pub fn serial<const PERIODIC: bool, const TRACK: bool>(
+    /// Phase 1 for one block: evaluates its pairs and adds what lands on its own particles.
+    fn block_pairs<const PERIODIC: bool, const TRACK: bool>(
         &self,
-        table: &mut ContactTable<L::State, D::Vector>,
-        out: &mut ForceBuffers<D>,
-        energy: &mut StageEnergy,
-    ) -> Result<(), StepError> {
-        let t = table;
-        for start in (0..t.pairs.len()).step_by(CHUNK) {
-            let mut part = StageEnergy::default();
-            for k in start..(start + CHUNK).min(t.pairs.len()) {
-                let (i, j) = t.pairs[k];
-                let touch = self.contact::<PERIODIC, TRACK>(
-                    (i, j),
-                    &mut t.state[k],
-                    &mut t.touching[k],
-                    &mut t.force[k],
-                    &mut part,
-                )?;
-                if let Some((mi, mj)) = touch {
-                    let (i, j) = (i as usize, j as usize);
-                    let f = t.force[k];
-                    out.force[j] += f;
-                    out.force[i] -= f;
+        c: BlockColumns<'_, D, L::State>,
+    ) -> Result<StageEnergy, StepError> {
+        let mut energy = StageEnergy::default();
+        let end = c.first + c.out_force.len();
+        let mut crossing = 0;
+        for k in 0..c.pairs.len() {
+            let (i, j) = c.pairs[k];
+            let touch = self.contact::<PERIODIC, TRACK>(
+                (i, j),
+                &mut c.state[k],
+                &mut c.touching[k],
+                &mut c.force[k],
+                &mut energy,
+            )?;
+            let (li, j) = (i as usize - c.first, j as usize);
+            if let Some((mi, mj)) = touch {
+                let f = c.force[k];
+                c.out_force[li] -= f;
+                if self.rotation {
+                    c.out_moment[li] -= mi;
+                }
+                if j < end {
+                    c.out_force[j - c.first] += f;
                     if self.rotation {
-                        out.moment[i] -= mi;
-                        out.moment[j] += mj;
+                        c.out_moment[j - c.first] += mj;
                     }
+                } else if self.rotation {
+                    c.deferred[crossing] = mj;
                 }
             }
-            add_energy(energy, &part);
+            if j >= end {
+                crossing += 1;
+            }
         }
-        Ok(())
+        Ok(energy)
     }
 
-    /// Many threads: evaluates the pairs in parallel chunks, storing each pair's moments in
-    /// `moments`, then gathers per particle in the scatter's order (same bits as
-    /// [`PairKernel::serial`]). `incidence` must index the table's pairs.
-    #[cfg(feature = "parallel")]
-    pub fn parallel<const PERIODIC: bool, const TRACK: bool>(
+    /// Phase 2 for the particles `first..first + out_force.len()`: adds the crossing pairs
+    /// that end there.
+    fn block_crossings(
         &self,
-        table: &mut ContactTable<L::State, D::Vector>,
-        moments: &mut Vec<Moments<D>>,
-        incidence: &Incidence,
-        out: &mut ForceBuffers<D>,
-        energy: &mut StageEnergy,
-    ) -> Result<(), StepError> {
-        use rayon::prelude::*;
-        let t = table;
-        moments.resize(t.pairs.len(), (D::Angular::ZERO, D::Angular::ZERO));
-        let parts: Vec<Result<StageEnergy, StepError>> = t
-            .pairs
-            .par_chunks(CHUNK)
-            .zip(t.state.par_chunks_mut(CHUNK))
-            .zip(t.touching.par_chunks_mut(CHUNK))
-            .zip(t.force.par_chunks_mut(CHUNK))
-            .zip(moments.par_chunks_mut(CHUNK))
-            .map(|((((pairs, state), touching), force), moments)| {
-                let mut part = StageEnergy::default();
-                for k in 0..pairs.len() {
-                    let touch = self.contact::<PERIODIC, TRACK>(
-                        pairs[k],
-                        &mut state[k],
-                        &mut touching[k],
-                        &mut force[k],
-                        &mut part,
-                    )?;
-                    if let Some(m) = touch {
-                        moments[k] = m;
-                    }
-                }
-                Ok(part)
-            })
-            .collect();
-        for part in parts {
-            add_energy(energy, &part?);
-        }
-        let (force, touching) = (&t.force, &t.touching);
-        let gather = |a: usize, f: &mut D::Vector, m: Option<&mut D::Angular>| {
-            let second = &incidence.second[incidence.second_start[a] as usize..incidence.second_start[a + 1] as usize];
-            let first = incidence.first[a] as usize..incidence.first[a + 1] as usize;
-            match m {
-                None => {
-                    for &k in second {
-                        if touching[k as usize] {
-                            *f += force[k as usize];
-                        }
-                    }
-                    for k in first {
-                        if touching[k] {
-                            *f -= force[k];
-                        }
-                    }
-                }
-                Some(m) => {
-                    for &k in second {
-                        let k = k as usize;
-                        if touching[k] {
-                            *f += force[k];
-                            *m += moments[k].1;
-                        }
-                    }
-                    for k in first {
-                        if touching[k] {
-                            *f -= force[k];
-                            *m -= moments[k].0;
-                        }
+        blocks: &Blocks,
+        table: (&[bool], &[D::Vector]),
+        deferred: &[D::Angular],
+        first: usize,
+        out_force: &mut [D::Vector],
+        out_moment: &mut [D::Angular],
+    ) {
+        let (touching, force) = table;
+        for (l, f) in out_force.iter_mut().enumerate() {
+            let a = first + l;
+            let ending = &blocks.ending[blocks.ending_start[a] as usize..blocks.ending_start[a + 1] as usize];
+            for &c in ending {
+                let k = blocks.crossing[c as usize] as usize;
+                if touching[k] {
+                    *f += force[k];
+                    if self.rotation {
+                        out_moment[l] += deferred[c as usize];
                     }
                 }
             }
-        };
-        const PARTICLES: usize = 2048;
-        if self.rotation {
-            out.force
-                .par_chunks_mut(PARTICLES)
-                .zip(out.moment.par_chunks_mut(PARTICLES))
-                .enumerate()
-                .for_each(|(c, (f, m))| {
-                    for (l, (f, m)) in f.iter_mut().zip(m).enumerate() {
-                        gather(c * PARTICLES + l, f, Some(m));
-                    }
-                });
-        } else {
-            out.force.par_chunks_mut(PARTICLES).enumerate().for_each(|(c, f)| {
-                for (l, f) in f.iter_mut().enumerate() {
-                    gather(c * PARTICLES + l, f, None);
-                }
-            });
+        }
+    }
+
+    /// Evaluates every pair of `table` (indexed by `blocks`) and adds the forces and moments
+    /// to `out`, block by block, on rayon's threads when there are several. `deferred` is
+    /// scratch for the crossing pairs' moments.
+    pub fn run<const PERIODIC: bool, const TRACK: bool>(
+        &self,
+        table: &mut ContactTable<L::State, D::Vector>,
+        blocks: &Blocks,
+        deferred: &mut Vec<D::Angular>,
+        out: &mut ForceBuffers<D>,
+        energy: &mut StageEnergy,
+    ) -> Result<(), StepError> {
+        deferred.resize(if self.rotation { blocks.crossing.len() } else { 0 }, D::Angular::ZERO);
+        let count = blocks.count();
+        let (mut pairs, mut state, mut touching, mut force) = (
+            &table.pairs[..],
+            &mut table.state[..],
+            &mut table.touching[..],
+            &mut table.force[..],
+        );
+        let (mut def, mut of, mut om) = (&mut deferred[..], &mut out.force[..], &mut out.moment[..]);
+        let mut columns = (0..count).map(move |b| {
+            let np = blocks.pair_start[b + 1] - blocks.pair_start[b];
+            let nc = blocks.crossing_start[b + 1] - blocks.crossing_start[b];
+            let first = b * blocks.size;
+            let nn = of.len().min(blocks.size);
+            let (p, rest) = pairs.split_at(np);
+            pairs = rest;
+            let (s, rest) = std::mem::take(&mut state).split_at_mut(np);
+            state = rest;
+            let (t, rest) = std::mem::take(&mut touching).split_at_mut(np);
+            touching = rest;
+            let (f, rest) = std::mem::take(&mut force).split_at_mut(np);
+            force = rest;
+            let (d, rest) = cut(std::mem::take(&mut def), nc);
+            def = rest;
+            let (o, rest) = std::mem::take(&mut of).split_at_mut(nn);
+            of = rest;
+            let (m, rest) = cut(std::mem::take(&mut om), nn);
+            om = rest;
+            BlockColumns::<D, L::State> {
+                first,
+                pairs: p,
+                state: s,
+                touching: t,
+                force: f,
+                deferred: d,
+                out_force: o,
+                out_moment: m,
+            }
+        });
+        #[cfg(feature = "parallel")]
+        if count > 1 && rayon::current_num_threads() > 1 {
+            use rayon::prelude::*;
+            let columns: Vec<_> = columns.collect();
+            let parts: Vec<Result<StageEnergy, StepError>> = columns
+                .into_par_iter()
+                .map(|c| self.block_pairs::<PERIODIC, TRACK>(c))
+                .collect();
+            for part in parts {
+                add_energy(energy, &part?);
+            }
+            let size = blocks.size;
+            let table = (&table.touching[..], &table.force[..]);
+            let deferred = &deferred[..];
+            if self.rotation {
+                out.force
+                    .par_chunks_mut(size)
+                    .zip(out.moment.par_chunks_mut(size))
+                    .enumerate()
+                    .for_each(|(b, (f, m))| self.block_crossings(blocks, table, deferred, b * size, f, m));
+            } else {
+                out.force
+                    .par_chunks_mut(size)
+                    .enumerate()
+                    .for_each(|(b, f)| self.block_crossings(blocks, table, deferred, b * size, f, &mut []));
+            }
+            return Ok(());
+        }
+        for c in &mut columns {
+            add_energy(energy, &self.block_pairs::<PERIODIC, TRACK>(c)?);
+        }
+        drop(columns);
+        if !blocks.crossing.is_empty() {
+            let table = (&table.touching[..], &table.force[..]);
+            let moment: &mut [D::Angular] = &mut out.moment;
+            self.block_crossings(blocks, table, deferred, 0, &mut out.force, moment);
         }
         Ok(())
     }
 }
 
-/// Adds a chunk's stored energy and losses to the stage's account.
+/// Adds a block's stored energy and losses to the stage's account.
 #[inline]
 fn add_energy(energy: &mut StageEnergy, part: &StageEnergy) {
     energy.strain += part.strain;
@@ -338,18 +421,35 @@ pub(crate) fn overlap_error(
     }
 }
 
-#[cfg(all(test, feature = "parallel"))]
+#[cfg(test)]
 mod tests {
-    use super::Incidence;
+    use super::Blocks;
 
     #[test]
-    fn incidence_lists_each_particles_pairs_in_pair_order() {
-        let pairs = [(0, 2), (0, 3), (1, 2), (1, 3), (2, 3), (3, 4)];
-        let mut inc = Incidence::default();
-        inc.build(&pairs, 5, 7);
-        assert_eq!(inc.first, vec![0, 2, 4, 5, 6, 6]);
-        assert_eq!(inc.second_start, vec![0, 0, 0, 2, 5, 6]);
-        assert_eq!(inc.second, vec![0, 2, 1, 3, 4, 5]);
-        assert_eq!(inc.built_for, Some(7));
+    fn blocks_index_the_crossing_pairs_by_their_second_particle() {
+        // 5000 particles: two blocks of 2500. Pairs sorted by (i, j).
+        let pairs = [
+            (0, 1),
+            (0, 2600),
+            (1, 2499),
+            (2, 4000),
+            (2499, 2500),
+            (2500, 2501),
+            (2600, 4000),
+        ];
+        let mut b = Blocks::default();
+        b.build(&pairs, 5000, 3);
+        assert_eq!(Blocks::count_for(5000), 2);
+        assert_eq!(b.size, 2500);
+        assert_eq!(b.pair_start, vec![0, 5, 7]);
+        assert_eq!(b.crossing, vec![1, 3, 4]);
+        assert_eq!(b.crossing_start, vec![0, 3, 3]);
+        let ending = |a: usize| b.ending[b.ending_start[a] as usize..b.ending_start[a + 1] as usize].to_vec();
+        assert_eq!(ending(2600), vec![0]);
+        assert_eq!(ending(4000), vec![1]);
+        assert_eq!(ending(2500), vec![2]);
+        assert!(ending(2501).is_empty() && ending(0).is_empty());
+        assert_eq!(b.built_for, Some((3, 5000)));
+        assert_eq!((Blocks::count_for(10), Blocks::count_for(10_000_000)), (1, 16));
     }
 }

@@ -9,9 +9,7 @@
 //! law with their state; a pair that separates loses its state.
 
 use crate::boundary::{Boundary, Servo};
-use crate::kernel::{book, overlap_error, PairKernel};
-#[cfg(feature = "parallel")]
-use crate::kernel::{Incidence, Moments};
+use crate::kernel::{book, overlap_error, Blocks, PairKernel};
 use crate::law::{ContactInput, ContactLaw};
 use crate::pairs::PairTable;
 use crate::table::ContactTable;
@@ -138,13 +136,11 @@ pub struct ContactStage<D: WallDim, L: ContactLaw<D>> {
     particle_contacts: ContactTable<L::State, D::Vector>,
     wall_contacts: ContactTable<L::State, D::Vector>,
     energy: StageEnergy,
-    /// For the parallel kernel: which pairs touch each particle, and each pair's moments.
-    #[cfg(feature = "parallel")]
+    /// The kernel's block index of the pairs, and its scratch for crossing pairs' moments.
     #[cfg_attr(feature = "serde", serde(skip))]
-    incidence: Incidence,
-    #[cfg(feature = "parallel")]
+    blocks: Blocks,
     #[cfg_attr(feature = "serde", serde(skip))]
-    moments: Vec<Moments<D>>,
+    deferred: Vec<D::Angular>,
 }
 
 impl<D: WallDim, L: ContactLaw<D> + Clone> Clone for ContactStage<D, L>
@@ -164,10 +160,8 @@ where
             particle_contacts: self.particle_contacts.clone(),
             wall_contacts: self.wall_contacts.clone(),
             energy: self.energy,
-            #[cfg(feature = "parallel")]
-            incidence: self.incidence.clone(),
-            #[cfg(feature = "parallel")]
-            moments: self.moments.clone(),
+            blocks: self.blocks.clone(),
+            deferred: self.deferred.clone(),
         }
     }
 }
@@ -197,10 +191,8 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             particle_contacts: ContactTable::new(),
             wall_contacts: ContactTable::new(),
             energy: StageEnergy::default(),
-            #[cfg(feature = "parallel")]
-            incidence: Incidence::default(),
-            #[cfg(feature = "parallel")]
-            moments: Vec::new(),
+            blocks: Blocks::default(),
+            deferred: Vec::new(),
         }
     }
 
@@ -411,15 +403,11 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
                 }
             };
         }
-        #[cfg(feature = "parallel")]
-        if rayon::current_num_threads() > 1 && table.pairs.len() >= 2 * crate::kernel::CHUNK {
-            if self.incidence.built_for != Some(self.list.rebuilds) {
-                self.incidence.build(&table.pairs, p.len(), self.list.rebuilds);
-            }
-            let (m, inc) = (&mut self.moments, &self.incidence);
-            return run!(parallel, table, m, inc, out, energy);
+        let build = (self.list.rebuilds, p.len());
+        if self.blocks.built_for != Some(build) {
+            self.blocks.build(&table.pairs, p.len(), build.0);
         }
-        run!(serial, table, out, energy)
+        run!(run, table, &self.blocks, &mut self.deferred, out, energy)
     }
 
     /// Contacts found by testing every pair and every wall against every particle: the

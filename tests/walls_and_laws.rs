@@ -231,3 +231,59 @@ fn rotation_off_does_no_rotational_work() {
     // Without rolling, friction stops the sliding disc: mu g decelerates it from 1 m/s in ~0.2 s.
     assert!(sim.world.particles().velocity()[0].x.abs() < 1e-3);
 }
+
+/// A stage that puts a non-finite force or moment on one particle from a given step on.
+struct Poison {
+    particle: usize,
+    from_step: u64,
+    moment: bool,
+}
+
+impl ForceStage<D3> for Poison {
+    fn accumulate(
+        &mut self,
+        ctx: &dem::core::StageContext<'_, D3>,
+        out: &mut dem::core::ForceBuffers<D3>,
+    ) -> Result<(), StepError> {
+        if ctx.step >= self.from_step {
+            if self.moment {
+                out.moment[self.particle] = DVec3::new(0.0, f64::NAN, 0.0);
+            } else {
+                out.force[self.particle] = DVec3::new(0.0, 0.0, f64::INFINITY);
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Among thousands of particles (several chunks of the integration pass, on any number of
+/// threads), the guard names the particle whose force or moment went non-finite, and what.
+#[test]
+fn non_finite_guard_names_the_particle_among_many() {
+    for (particle, moment, what) in [(4321, false, "force"), (17, true, "moment")] {
+        let config = WorldConfig::<D3> {
+            time_step: TimeStep::Fixed(1e-3),
+            track_energy: false,
+            ..WorldConfig::default()
+        };
+        let mut world = World::new(config).unwrap();
+        world
+            .add_particles((0..6000).map(|k| ParticleDesc::new(DVec3::new(3.0 * k as f64, 0.0, 0.0), 1.0, 1.0)))
+            .unwrap();
+        let poison = Poison {
+            particle,
+            from_step: 3,
+            moment,
+        };
+        let mut sim = Simulation::new(world, poison);
+        match sim.run(10).unwrap_err() {
+            StepError::NonFinite {
+                step,
+                particle: p,
+                quantity,
+                ..
+            } => assert_eq!((step, p, quantity), (3, particle, what)),
+            other => panic!("expected NonFinite, got {other:?}"),
+        }
+    }
+}

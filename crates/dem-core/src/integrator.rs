@@ -274,6 +274,11 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
     let p = (dt, prm.alpha, synchronous);
     let kick = if prm.first { 0.5 * dt } else { dt };
     let fast = !TRACK && prm.alpha == 0.0 && !has_applied && prm.pass == Pass::Leapfrog;
+    // Sums of every new value: finite exactly when all of them are (barring overflow, which
+    // the search below then clears).
+    let mut guard = D::Vector::ZERO;
+    let mut angular_guard = D::Angular::ZERO;
+    let mut orientations_finite = true;
     for i in 0..n {
         let inv_m = 1.0 / c.mass[i];
         let fix = c.fixity[i];
@@ -304,9 +309,6 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
             }
             a
         };
-        if !(a.all_finite()) {
-            return Err(non_finite(prm.step, first + i, "force"));
-        }
         let step = match prm.pass {
             Pass::Leapfrog => {
                 c.velocity[i] += a * kick;
@@ -343,12 +345,7 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
         if wrap {
             wrap_one(&prm.periodic, &mut c.position[i], c.previous.get_mut(i));
         }
-        if !c.velocity[i].all_finite() {
-            return Err(non_finite(prm.step, first + i, "velocity"));
-        }
-        if !c.position[i].all_finite() {
-            return Err(non_finite(prm.step, first + i, "position"));
-        }
+        guard = guard + a + c.velocity[i] + c.position[i];
         if !prm.rotation {
             continue;
         }
@@ -380,9 +377,6 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
             }
             al
         };
-        if !al.all_finite() {
-            return Err(non_finite(prm.step, first + i, "moment"));
-        }
         match prm.pass {
             Pass::Leapfrog | Pass::PositionVerlet => {
                 c.angular_velocity[i] += al * kick;
@@ -396,14 +390,43 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
                 c.angular_accel[i] = al;
             }
         }
-        if !c.angular_velocity[i].all_finite() {
-            return Err(non_finite(prm.step, first + i, "angular velocity"));
+        angular_guard = angular_guard + al + c.angular_velocity[i];
+        if prm.orientation {
+            orientations_finite &= D::rotation_finite(c.rotation[i]);
         }
-        if !D::rotation_finite(c.rotation[i]) {
-            return Err(non_finite(prm.step, first + i, "orientation"));
+    }
+    // A non-finite value anywhere makes the guards' sums non-finite; only then is the chunk
+    // searched for the first particle at fault.
+    if !(guard.all_finite() && angular_guard.all_finite() && orientations_finite) {
+        if let Some(e) = first_non_finite(&c, prm.step, first) {
+            return Err(e);
         }
     }
     Ok(sums)
+}
+
+/// The first particle of a chunk with a non-finite force, velocity, position, moment,
+/// angular velocity or orientation, as an error.
+fn first_non_finite<D: Dim>(c: &PassColumns<'_, D>, step: u64, first: usize) -> Option<StepError> {
+    (0..c.len()).find_map(|i| {
+        let accel = c.accel.get(i).is_some_and(|a| !a.all_finite());
+        let what = if !c.force[i].all_finite() || accel {
+            "force"
+        } else if !c.velocity[i].all_finite() {
+            "velocity"
+        } else if !c.position[i].all_finite() {
+            "position"
+        } else if c.moment.get(i).is_some_and(|m| !m.all_finite()) {
+            "moment"
+        } else if !c.angular_velocity[i].all_finite() {
+            "angular velocity"
+        } else if !D::rotation_finite(c.rotation[i]) {
+            "orientation"
+        } else {
+            return None;
+        };
+        Some(non_finite(step, first + i, what))
+    })
 }
 
 /// The first half of a velocity-Verlet step: v += dt/2 a; x += dt v (and the same for rotation).

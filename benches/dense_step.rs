@@ -1,30 +1,51 @@
-//! One full step (broad phase check, contact forces, integration) on the dense lattice pack of
-//! `dem::scenes::lattice_pack`: about 6 contacts per sphere in 3D and 4 per disc in 2D.
-//! Throughput is particle-steps per second (criterion's elements/s).
+//! One full step (neighbour-list check, contact forces, integration) on the pack benchmark scene
+//! of `dem::scenes::lattice_pack` (the LAMMPS scene of shared/peers: periodic sides, about 6
+//! contacts per sphere in 3D and 4 per disc in 2D), on one and two threads, and the same with
+//! the neighbour list rebuilt at every step. Throughput is particle-steps per second
+//! (criterion's elements/s). For the side-by-side comparison with LAMMPS see
+//! `scripts/compare_lammps.py`.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use dem::prelude::*;
 use dem::scenes::lattice_pack;
 
-fn dense_step(c: &mut Criterion) {
-    let mut group = c.benchmark_group("dense_step");
-    group.sample_size(10);
-    for &(nx, ny, nz) in &[(25usize, 25usize, 16usize), (50, 50, 40)] {
-        let mut sim = lattice_pack::<D3>([nx, ny, nz], false).unwrap();
-        sim.run(10).unwrap();
-        let n = sim.world.particles().len();
-        group.throughput(Throughput::Elements(n as u64));
-        group.bench_with_input(BenchmarkId::new("3d", n), &n, |b, _| b.iter(|| sim.step().unwrap()));
-    }
-    for &(nx, ny) in &[(100usize, 100usize), (400, 250)] {
-        let mut sim = lattice_pack::<D2>([nx, ny, 1], false).unwrap();
-        sim.run(10).unwrap();
-        let n = sim.world.particles().len();
-        group.throughput(Throughput::Elements(n as u64));
-        group.bench_with_input(BenchmarkId::new("2d", n), &n, |b, _| b.iter(|| sim.step().unwrap()));
-    }
-    group.finish();
+fn pool(threads: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap()
 }
 
-criterion_group!(benches, dense_step);
+fn bench_scene<D: WallDim>(c: &mut Criterion, group: &str, name: &str, counts: [usize; 3], rebuild: bool) {
+    let mut g = c.benchmark_group(group);
+    g.sample_size(10);
+    for threads in [1, 2] {
+        let pool = pool(threads);
+        let mut sim = lattice_pack::<D>(counts, false).unwrap();
+        if rebuild {
+            let s = ContactSettings {
+                rebuild_every_step: true,
+                ..ContactSettings::default()
+            };
+            sim.stages.set_settings(s).unwrap();
+        }
+        pool.install(|| sim.run(10)).unwrap();
+        let n = sim.world.particles().len();
+        g.throughput(Throughput::Elements(n as u64));
+        let id = BenchmarkId::new(format!("{name}/{threads}t"), n);
+        g.bench_function(id, |b| b.iter(|| pool.install(|| sim.step()).unwrap()));
+    }
+    g.finish();
+}
+
+fn dense_step(c: &mut Criterion) {
+    bench_scene::<D3>(c, "dense_step", "3d", [25, 25, 16], false);
+    bench_scene::<D3>(c, "dense_step", "3d", [50, 50, 40], false);
+    bench_scene::<D2>(c, "dense_step", "2d", [100, 100, 1], false);
+    bench_scene::<D2>(c, "dense_step", "2d", [400, 250, 1], false);
+}
+
+fn rebuild_every_step(c: &mut Criterion) {
+    bench_scene::<D3>(c, "rebuild_every_step", "3d", [50, 50, 40], true);
+    bench_scene::<D2>(c, "rebuild_every_step", "2d", [400, 250, 1], true);
+}
+
+criterion_group!(benches, dense_step, rebuild_every_step);
 criterion_main!(benches);

@@ -156,6 +156,7 @@ impl CellGrid {
 
     /// The cells next to coordinate `c` along `axis` (itself included): a range clipped at the
     /// grid's ends, or three wrapped cells along a periodic axis.
+    #[inline]
     fn neighbour_cells(&self, axis: usize, c: usize) -> ([usize; 3], usize) {
         let d = self.dims[axis];
         if self.periodic.axis(axis).is_some() {
@@ -173,7 +174,8 @@ impl CellGrid {
         let (zs, nz) = self.neighbour_cells(2, c[2]);
         let (ys, ny) = self.neighbour_cells(1, c[1]);
         let (xs, nx) = self.neighbour_cells(0, c[0]);
-        let x_wraps = self.periodic.axis(0).is_some();
+        // The three x cells are contiguous in memory unless they wrap around a periodic end.
+        let x_wraps = self.periodic.axis(0).is_some() && (c[0] == 0 || c[0] + 1 >= self.dims[0]);
         for &z in &zs[..nz] {
             for &y in &ys[..ny] {
                 let row = (z * self.dims[1] + y) * self.dims[0];

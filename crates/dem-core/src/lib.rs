@@ -36,16 +36,26 @@
 //! * `energy_tolerance` > 0: the growth guard's allowance, a fraction of the energy supplied.
 //! * `max_initial_overlap` in [0, 1]: allowed overlap of new particles, a fraction of the
 //!   smaller radius.
+//! * Periodic axes ([`Periodic`]): a lower bound and a period (m) per axis; positions stay in
+//!   [lo, lo + L) and separations are minimum images.
 //!
 //! ## Paying only for what is used
 //!
 //! Work is skipped by data layout and by flags tested once per step or per stage, never per
 //! particle pair: a scene without rotation (`rotation: false`) has an empty moment buffer and
-//! no rotational integration; `local_damping = 0` and no applied forces select the integrator's
-//! plain vector path; applied-force columns exist only once a force is applied; the energy
-//! ledger (`track_energy`) is a compile-time branch of the integrator; stages a scene does not
-//! hold (walls, bonds) cost nothing because the stage set is a generic tuple resolved at build
-//! time.
+//! no rotational integration; `track_orientation: false` skips the orientations (which never
+//! enter a disc's or sphere's forces); `local_damping = 0` and no applied forces select the
+//! integrator's plain vector path; applied-force columns exist only once a force is applied;
+//! the energy ledger (`track_energy`) and periodicity ([`Periodic`]) are compile-time branches
+//! of the integrator and of the contact kernel; stages a scene does not hold (walls, bonds)
+//! cost nothing because the stage set is a generic tuple resolved at build time.
+//!
+//! ## Threads
+//!
+//! With the `parallel` feature the integration pass runs in chunks of particles on rayon's
+//! threads (as does dem-contact's kernel). Every sum over particles (the ledger's) is taken
+//! per chunk of fixed size and the chunks are added in order, so results do not depend on
+//! the number of threads, bit for bit. Without the feature the same chunks run in turn.
 
 pub mod analytic;
 mod dim;

@@ -33,6 +33,9 @@ pub fn lattice_pack<D: WallDim>(
     let config = WorldConfig::<D> {
         gravity,
         time_step: TimeStep::Fixed(0.2 * (1.0 / KN).sqrt()),
+        // The fixed step is a quarter of the estimate and the pack does not change: checking
+        // it every 100 steps instead of 10 is enough (LAMMPS does not check it at all).
+        time_step_check_interval: 100,
         track_energy,
         // As LAMMPS's nve/sphere: angular velocities evolve, orientations are not kept.
         track_orientation: false,

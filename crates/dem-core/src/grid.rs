@@ -131,15 +131,14 @@ impl CellGrid {
         Ok(())
     }
 
+    #[inline]
     fn coords<V: Vector>(&self, p: V) -> [usize; 3] {
         let mut c = [0usize; 3];
         for (k, ck) in c.iter_mut().enumerate().take(V::N) {
-            let x = ((p.get(k) - self.origin[k]) / self.cell[k]).floor();
-            *ck = if x <= 0.0 {
-                0
-            } else {
-                (x as usize).min(self.dims[k] - 1)
-            };
+            // `as` truncates, which is the floor for the offsets >= 0 inside the grid, and
+            // saturates: below the origin (or NaN) gives cell 0.
+            let x = (p.get(k) - self.origin[k]) / self.cell[k];
+            *ck = (x as usize).min(self.dims[k] - 1);
         }
         c
     }

@@ -45,3 +45,18 @@ pub fn with_threads<T: Send>(threads: usize, f: impl FnOnce() -> T + Send) -> Re
         Ok(f())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thread_counts_are_checked() {
+        assert!(matches!(with_threads(0, || ()), Err(ThreadsError::Zero)));
+        assert_eq!(with_threads(1, || 7).unwrap(), 7);
+        #[cfg(feature = "parallel")]
+        assert_eq!(with_threads(2, rayon::current_num_threads).unwrap(), 2);
+        #[cfg(not(feature = "parallel"))]
+        assert!(matches!(with_threads(2, || ()), Err(ThreadsError::NotBuilt(2))));
+    }
+}

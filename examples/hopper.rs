@@ -10,7 +10,8 @@
 //! frames. (With an outlet under three grain diameters and friction 2.5 the flow arches.)
 //!
 //! Part 2: flat-bottomed silos of 2400 discs (d = 10 mm, mu = 0.5) discharging through outlets
-//! of 5 to 10 diameters under gravity; the steady rates fitted by Beverloo's law for 2D,
+//! of 6.5 to 12 diameters under gravity (at 5 diameters 2D discs clog intermittently: other
+//! seeds gave a fifth of the rate, so the smallest outlet sits above that regime); the steady rates fitted by Beverloo's law for 2D,
 //! W = C rho_b sqrt(g) (D - k d)^(3/2), with the constants C and k reported. Checks: the
 //! rate grows with the outlet, the law fits every rate within 10%, and C and k fall in the
 //! ranges reported for discs (C of order 1, k between 0 and 4; Janda et al. 2012).
@@ -119,7 +120,7 @@ fn main() {
 
     // Part 2: Beverloo.
     let d = 0.01;
-    let outlets = [0.05, 0.065, 0.08, 0.1];
+    let outlets = [0.065, 0.08, 0.1, 0.12];
     let mut rates = Vec::new();
     let mut rho_b = 0.0;
     println!("\nflat-bottomed silo, 2400 discs of d = {d} m, mu = 0.5:");

@@ -27,7 +27,7 @@ impl<D: Dim> ForceBuffers<D> {
         self.force.resize(n, D::Vector::default());
         self.moment.resize(if rotation { n } else { 0 }, D::Angular::default());
         #[cfg(feature = "parallel")]
-        if rayon::current_num_threads() > 1 && n >= 8192 {
+        if rayon::current_num_threads() > 1 && n >= 65536 {
             use rayon::prelude::*;
             self.force
                 .par_chunks_mut(4096)

@@ -585,10 +585,10 @@ impl<D: Dim> World<D> {
         }
     }
 
-    fn pass(&mut self, pass: Pass) -> Result<StepSums, StepError> {
-        let prm = self.pass_params(pass);
+    /// The columns an integration pass reads and writes.
+    fn columns(&mut self) -> PassColumns<'_, D> {
         let p = &mut self.particles;
-        let cols = PassColumns::<D> {
+        PassColumns::<D> {
             position: &mut p.position,
             velocity: &mut p.velocity,
             rotation: &mut p.rotation,
@@ -603,8 +603,14 @@ impl<D: Dim> World<D> {
             previous: &mut self.previous,
             accel: &mut self.accel,
             angular_accel: &mut self.angular_accel,
-        };
-        let sums = if self.config.track_energy {
+        }
+    }
+
+    fn pass(&mut self, pass: Pass) -> Result<StepSums, StepError> {
+        let prm = self.pass_params(pass);
+        let track = self.config.track_energy;
+        let cols = self.columns();
+        let sums = if track {
             integrate::<D, true>(cols, &prm)
         } else {
             integrate::<D, false>(cols, &prm)
@@ -684,24 +690,8 @@ impl<D: Dim> World<D> {
 
             Integrator::VelocityVerlet => {
                 let prm = self.pass_params(Pass::VerletFinish);
-                let p = &mut self.particles;
-                let cols = PassColumns::<D> {
-                    position: &mut p.position,
-                    velocity: &mut p.velocity,
-                    rotation: &mut p.rotation,
-                    angular_velocity: &mut p.angular_velocity,
-                    mass: &p.mass,
-                    inertia: &p.inertia,
-                    fixity: &p.fixity,
-                    force: &self.forces.force,
-                    moment: &self.forces.moment,
-                    applied_force: &self.applied_force,
-                    applied_moment: &self.applied_moment,
-                    previous: &mut self.previous,
-                    accel: &mut self.accel,
-                    angular_accel: &mut self.angular_accel,
-                };
-                self.moved += verlet_drift::<D>(cols, &prm).sqrt();
+                let moved = verlet_drift::<D>(self.columns(), &prm).sqrt();
+                self.moved += moved;
                 self.time += self.dt;
                 self.step += 1;
                 self.compute_forces(stages)?;

@@ -13,9 +13,9 @@
 //!
 //! Defaults: 3D, 10k, the spec's step count for the size (5000, 1000, 200), one thread.
 
-use dem::bench::{flag_value, has_flag, parsed_flag, peak_memory_bytes};
+use dem::bench::peak_memory_bytes;
 use dem::contact::measure::max_overlap;
-use dem::core::verify::{out_dir_from_args, Verdict};
+use dem::core::verify::{flag_value, has_flag, out_dir_from_args, parsed_flag, Verdict};
 use dem::prelude::*;
 use dem::scenes::{lattice_pack, PackCensus};
 use std::time::Instant;

@@ -1,28 +1,5 @@
-//! Helpers for benchmark programs: command-line flags and the process's peak memory.
-
-/// The value after `--name` on the command line, if present.
-pub fn flag_value(name: &str) -> Option<String> {
-    let args: Vec<String> = std::env::args().collect();
-    let flag = format!("--{name}");
-    args.iter()
-        .position(|a| *a == flag)
-        .and_then(|k| args.get(k + 1).cloned())
-}
-
-/// True when `--name` is on the command line.
-pub fn has_flag(name: &str) -> bool {
-    let flag = format!("--{name}");
-    std::env::args().any(|a| a == flag)
-}
-
-/// The value after `--name` parsed as `T`, `default` when absent; an unparsable value is an
-/// error that names the flag.
-pub fn parsed_flag<T: std::str::FromStr>(name: &str, default: T) -> Result<T, String> {
-    match flag_value(name) {
-        None => Ok(default),
-        Some(v) => v.parse().map_err(|_| format!("--{name}: cannot read {v:?}")),
-    }
-}
+//! Helpers for benchmark programs: the process's peak memory. (Command-line flags are read
+//! by `dem_core::verify`'s helpers.)
 
 /// Peak resident memory of this process so far (bytes), from the kernel's `VmHWM` (Linux;
 /// `None` elsewhere).

@@ -204,10 +204,32 @@ impl Verdict {
     }
 }
 
+/// The value after `--name` on the command line, if present.
+pub fn flag_value(name: &str) -> Option<String> {
+    let flag = format!("--{name}");
+    let mut args = std::env::args().skip_while(|a| *a != flag);
+    args.next()?;
+    args.next()
+}
+
+/// True when `--name` is on the command line.
+pub fn has_flag(name: &str) -> bool {
+    let flag = format!("--{name}");
+    std::env::args().any(|a| a == flag)
+}
+
+/// The value after `--name` parsed as `T`, `default` when absent; an unparsable value is an
+/// error that names the flag.
+pub fn parsed_flag<T: std::str::FromStr>(name: &str, default: T) -> Result<T, String> {
+    match flag_value(name) {
+        None => Ok(default),
+        Some(v) => v.parse().map_err(|_| format!("--{name}: cannot read {v:?}")),
+    }
+}
+
 /// The directory given as `--out DIR` on the command line (created if missing), or `None`.
 pub fn out_dir_from_args() -> std::io::Result<Option<std::path::PathBuf>> {
-    let args: Vec<String> = std::env::args().collect();
-    let Some(dir) = args.iter().position(|a| a == "--out").and_then(|k| args.get(k + 1)) else {
+    let Some(dir) = flag_value("out") else {
         return Ok(None);
     };
     let dir = std::path::PathBuf::from(dir);

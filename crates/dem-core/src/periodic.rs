@@ -57,9 +57,7 @@ impl Periodic {
                 detail: format!("axis {axis} does not exist (0, 1 or 2)"),
             });
         }
-        finite("periodic lower bound", lo)?;
-        positive("period", length)?;
-        finite("period", length)?;
+        check_axis(lo, length)?;
         self.lo[axis] = lo;
         self.length[axis] = length;
         Ok(self)
@@ -94,9 +92,7 @@ impl Periodic {
                     detail: format!("axis {k} in a {dims}D space"),
                 });
             }
-            finite("periodic lower bound", lo)?;
-            positive("period", length)?;
-            finite("period", length)?;
+            check_axis(lo, length)?;
         }
         Ok(())
     }
@@ -136,6 +132,13 @@ impl Periodic {
     }
 }
 
+/// A periodic axis needs a finite lower bound and a finite, positive period.
+fn check_axis(lo: f64, length: f64) -> Result<(), InputError> {
+    finite("periodic lower bound", lo)?;
+    positive("period", length)?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -163,6 +166,7 @@ mod tests {
     fn bad_axes_are_refused() {
         assert!(Periodic::NONE.with_axis(3, 0.0, 1.0).is_err());
         assert!(Periodic::NONE.with_axis(0, 0.0, 0.0).is_err());
+        assert!(Periodic::NONE.with_axis(0, 0.0, f64::INFINITY).is_err());
         assert!(Periodic::NONE.with_axis(0, f64::NAN, 1.0).is_err());
         let p = Periodic::NONE.with_axis(2, 0.0, 1.0).unwrap();
         assert!(p.validate(2).is_err());

@@ -29,7 +29,7 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
     pub params: &'a PairTable<L::Params>,
     pub settings: &'a ContactSettings,
     pub particles: &'a Particles<D>,
-    /// The particles' periodic box, copied so that the loop keeps it in registers.
+    /// The particles' periodic box (a copy, read by every pair).
     pub periodic: Periodic,
     pub rotation: bool,
     pub dt: f64,

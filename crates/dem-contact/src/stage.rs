@@ -96,25 +96,24 @@ impl<V: Vector> NeighbourList<V> {
             let d = if wrapped { periodic.minimum_image(d) } else { d };
             d.norm_squared()
         };
-        #[cfg(feature = "parallel")]
-        let largest = if rayon::current_num_threads() > 1 && position.len() >= 4096 {
-            use rayon::prelude::*;
-            position
-                .par_iter()
-                .zip(&self.reference)
-                .map(moved2)
-                .reduce(|| 0.0, f64::max)
-        } else {
-            position.iter().zip(&self.reference).map(moved2).fold(0.0, f64::max)
-        };
-        #[cfg(not(feature = "parallel"))]
-        let largest = position.iter().zip(&self.reference).map(moved2).fold(0.0, f64::max);
+        let largest = largest_of(position, &self.reference, moved2);
         if largest > 0.25 * self.skin * self.skin {
             return true;
         }
         self.drift = largest.sqrt();
         false
     }
+}
+
+/// The largest `f(x, r)` over paired entries of `a` and `b` (0 when empty), on rayon's threads
+/// for long columns.
+fn largest_of<V: Vector>(a: &[V], b: &[V], f: impl Fn((&V, &V)) -> f64 + Sync + Send) -> f64 {
+    #[cfg(feature = "parallel")]
+    if rayon::current_num_threads() > 1 && a.len() >= 4096 {
+        use rayon::prelude::*;
+        return a.par_iter().zip(b).map(f).reduce(|| 0.0, f64::max);
+    }
+    a.iter().zip(b).map(f).fold(0.0, f64::max)
 }
 
 /// Particle-particle and particle-wall contacts under one law.

@@ -231,8 +231,9 @@ impl<'a, D: Dim> PassColumns<'a, D> {
 }
 
 /// Applies one integration pass to every particle, wrapping positions into the periodic box.
-/// Returns the ledger's sums (zero unless `TRACK`). Stops at the first particle whose new
-/// state is not finite. With the `parallel` feature and several threads, chunks run on rayon's
+/// Returns the ledger's sums (zero unless `TRACK`), or an error naming the first particle
+/// whose new state is not finite (the world is then poisoned, so the later particles, which
+/// were moved too, are never used). With the `parallel` feature and several threads, chunks run on rayon's
 /// threads; the result is the same bits either way.
 pub(crate) fn integrate<D: Dim, const TRACK: bool>(
     c: PassColumns<'_, D>,

@@ -1,8 +1,9 @@
-//! Threads change nothing: a dynamic scene (spheres and discs thrown into a periodic box with
-//! a floor, so that contacts form, slide and break) run on one thread and on two gives the
-//! same state, bit for bit, at every checkpoint: positions, velocities, spins, orientations,
-//! contact states and forces, wall loads and the energy ledger (compared as restart bytes,
-//! which hold all of them).
+//! Threads and vector lanes change nothing: a dynamic scene (spheres and discs thrown into a
+//! periodic box with a floor, so that contacts form, slide and break) run on one thread and on
+//! two, and with the pair kernel's vector lanes and without, gives the same state, bit for
+//! bit, at every checkpoint: positions, velocities, spins, orientations, contact states and
+//! forces, wall loads and the energy ledger (compared as restart bytes, which hold all of
+//! them).
 #![cfg(all(feature = "parallel", feature = "serde"))]
 
 use dem::contact::packing::{random_placement, BoxRegion, UniformRadii};
@@ -11,7 +12,7 @@ use dem::prelude::*;
 
 /// `count` particles at random in a periodic box with a floor, with seeded random velocities
 /// and spins.
-fn scene<D: WallDim>(count: usize, side: f64) -> Simulation<D, ContactStage<D, LinearLaw>> {
+fn scene<D: WallDim>(count: usize, side: f64, lanes: bool) -> Simulation<D, ContactStage<D, LinearLaw>> {
     let up = D::DIM - 1;
     let mut gravity = D::Vector::ZERO;
     gravity.set(up, -9.81);
@@ -63,6 +64,7 @@ fn scene<D: WallDim>(count: usize, side: f64) -> Simulation<D, ContactStage<D, L
     // blocks.
     let settings = ContactSettings {
         skin_fraction: 1.0,
+        vector_lanes: lanes,
         ..ContactSettings::default()
     };
     let mut contacts = ContactStage::new(LinearLaw, PairTable::uniform(law))
@@ -74,11 +76,18 @@ fn scene<D: WallDim>(count: usize, side: f64) -> Simulation<D, ContactStage<D, L
     Simulation::new(world, contacts)
 }
 
-/// Runs `checkpoints` x `every` steps on `threads` threads; returns the restart bytes at each
+/// How a run is made: threads, and whether pairs go in vector lanes.
+#[derive(Copy, Clone)]
+struct Way {
+    threads: usize,
+    lanes: bool,
+}
+
+/// Runs `checkpoints` x `every` steps the `way` given; returns the restart bytes at each
 /// checkpoint and how many pairs changed from touching to apart or back along the way.
-fn run<D: WallDim>(threads: usize, count: usize, side: f64, checkpoints: usize, every: u64) -> (Vec<Vec<u8>>, usize) {
-    with_threads(threads, || {
-        let mut sim = scene::<D>(count, side);
+fn run<D: WallDim>(way: Way, count: usize, side: f64, checkpoints: usize, every: u64) -> (Vec<Vec<u8>>, usize) {
+    with_threads(way.threads, || {
+        let mut sim = scene::<D>(count, side, way.lanes);
         let mut states = Vec::new();
         let mut changes = 0;
         let mut before = std::collections::BTreeSet::new();
@@ -105,22 +114,54 @@ fn run<D: WallDim>(threads: usize, count: usize, side: f64, checkpoints: usize, 
 
 /// The kernel cuts the particles into blocks of at least 2500 that run in parallel: the scenes
 /// have more than 5000 particles, so that at least two blocks share the work.
-fn same_bits<D: WallDim>(count: usize, side: f64) {
+fn same_bits<D: WallDim>(count: usize, side: f64, a: Way, b: Way) {
     assert!(count > 5000);
-    let (one, changes) = run::<D>(1, count, side, 3, 100);
-    let (two, _) = run::<D>(2, count, side, 3, 100);
+    let (first, changes) = run::<D>(a, count, side, 3, 100);
+    let (second, _) = run::<D>(b, count, side, 3, 100);
     assert!(changes > 500, "contacts formed and broke: {changes}");
-    for (k, (a, b)) in one.iter().zip(&two).enumerate() {
-        assert!(a == b, "{}D state differs after {} steps", D::DIM, (k + 1) * 100);
+    for (k, (x, y)) in first.iter().zip(&second).enumerate() {
+        assert!(x == y, "{}D state differs after {} steps", D::DIM, (k + 1) * 100);
     }
 }
 
+const ONE: Way = Way {
+    threads: 1,
+    lanes: true,
+};
+const TWO: Way = Way {
+    threads: 2,
+    lanes: true,
+};
+const PAIR_BY_PAIR: Way = Way {
+    threads: 1,
+    lanes: false,
+};
+
 #[test]
 fn one_and_two_threads_give_the_same_bits_3d() {
-    same_bits::<D3>(6000, 16.0);
+    same_bits::<D3>(6000, 16.0, ONE, TWO);
 }
 
 #[test]
 fn one_and_two_threads_give_the_same_bits_2d() {
-    same_bits::<D2>(6000, 100.0);
+    same_bits::<D2>(6000, 100.0, ONE, TWO);
+}
+
+/// Where the CPU has no vector lanes both runs go pair by pair; say so.
+fn lanes_here() {
+    if dem::core::lanes::Simd::detect().is_none() {
+        eprintln!("this CPU has no AVX-512: both runs evaluate pairs one by one");
+    }
+}
+
+#[test]
+fn vector_lanes_and_pair_by_pair_give_the_same_bits_3d() {
+    lanes_here();
+    same_bits::<D3>(6000, 16.0, ONE, PAIR_BY_PAIR);
+}
+
+#[test]
+fn vector_lanes_and_pair_by_pair_give_the_same_bits_2d() {
+    lanes_here();
+    same_bits::<D2>(6000, 100.0, ONE, PAIR_BY_PAIR);
 }

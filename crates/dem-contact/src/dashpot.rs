@@ -1,5 +1,6 @@
 //! Viscous dashpots in parallel with contact springs.
 
+use dem_core::lanes::{F64s, Simd};
 use dem_core::{finite, non_negative, InputError};
 
 /// A dashpot's coefficient rule: the force is -c v, with v the relative velocity component.
@@ -25,6 +26,16 @@ impl Dashpot {
             Dashpot::None => 0.0,
             Dashpot::CriticalRatio(beta) => 2.0 * beta * (m_eff * k).sqrt(),
             Dashpot::MassProportional(gamma) => m_eff * gamma,
+        }
+    }
+
+    /// [`Dashpot::coefficient`] in every lane, with the same arithmetic.
+    #[inline(always)]
+    pub fn coefficient_lanes(self, t: Simd, m_eff: F64s, k: F64s) -> F64s {
+        match self {
+            Dashpot::None => t.splat(0.0),
+            Dashpot::CriticalRatio(beta) => t.splat(2.0 * beta) * (m_eff * k).sqrt(),
+            Dashpot::MassProportional(gamma) => m_eff * t.splat(gamma),
         }
     }
 

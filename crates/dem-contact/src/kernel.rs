@@ -17,11 +17,12 @@
 //! added in block order. With particles in spatial order (as a lattice, or after sorting by
 //! cell) few pairs cross.
 
-use crate::law::{ContactInput, ContactLaw, ContactOutput};
+use crate::law::{ContactInput, ContactLanes, ContactLaw, ContactOutput};
 use crate::pairs::PairTable;
 use crate::stage::ContactSettings;
 use crate::table::ContactTable;
-use dem_core::{Dim, ForceBuffers, Particles, Periodic, StageEnergy, StepError, Vector};
+use dem_core::lanes::{F64s, Lanes, Mask, Simd, LANES};
+use dem_core::{AngularLanes, Dim, ForceBuffers, Particles, Periodic, StageEnergy, StepError, Vector, VectorLanes};
 
 /// Everything a pair's evaluation reads.
 pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
@@ -34,6 +35,8 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
     pub rotation: bool,
     pub dt: f64,
     pub step: u64,
+    /// The lane token when pairs are evaluated with vector instructions.
+    pub simd: Option<Simd>,
 }
 
 /// The moments of a pair's force about its two centres: arm_1 x F and arm_2 x F (the first
@@ -116,6 +119,17 @@ impl Blocks {
     fn count(&self) -> usize {
         self.pair_start.len() - 1
     }
+}
+
+/// The geometry of [`LANES`] pairs, computed together.
+struct PairGeometry<D: Dim> {
+    /// Lanes whose pair overlaps.
+    touch: Mask,
+    input: ContactLanes<D>,
+    /// Lever arms from the centres to the contact point: arm_1 = l_1 n, arm_2 = -l_2 n.
+    lever: (F64s, F64s),
+    /// The smaller radius of each pair.
+    smaller: F64s,
 }
 
 /// One block's share of the columns.
@@ -219,8 +233,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         }))
     }
 
-    /// Phase 1 for one block: evaluates its pairs and adds what lands on its own particles.
-    fn block_pairs<const PERIODIC: bool, const TRACK: bool>(
+    /// Phase 1 for one block, pair by pair: evaluates its pairs and adds what lands on its
+    /// own particles.
+    fn block_scalar<const PERIODIC: bool, const TRACK: bool>(
         &self,
         c: BlockColumns<'_, D, L::State>,
     ) -> Result<StageEnergy, StepError> {
@@ -257,6 +272,183 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             }
         }
         Ok(energy)
+    }
+
+    /// The geometry and kinematics of pairs `(i[l], j[l])`, as [`Self::contact`] computes
+    /// them for one pair.
+    #[inline(always)]
+    fn geometry<const PERIODIC: bool>(&self, t: Simd, pairs: &[(u32, u32); LANES]) -> PairGeometry<D> {
+        let p = self.particles;
+        let (x, r, v, m) = (p.position(), p.radius(), p.velocity(), p.mass());
+        let (i, j) = t.pair_indices(pairs, x.len());
+        let mut d = VectorLanes::<D>::gather(x, j) - VectorLanes::<D>::gather(x, i);
+        if PERIODIC {
+            d = self.periodic.minimum_image_lanes(t, d);
+        }
+        let (ri, rj) = (F64s::gather(r, i), F64s::gather(r, j));
+        let reach = ri + rj;
+        let dist2 = d.norm_squared();
+        let dist = dist2.sqrt();
+        let overlap = reach - dist;
+        let unit = VectorLanes::<D>::splat(t, D::unit(0));
+        let normal = dist.gt(t.splat(0.0)).select(d * (t.splat(1.0) / dist), unit);
+        let half = t.splat(0.5);
+        let lever = (ri - half * overlap, rj - half * overlap);
+        let mut rel = VectorLanes::<D>::gather(v, j) - VectorLanes::<D>::gather(v, i);
+        if self.rotation {
+            let w = p.angular_velocity();
+            let (wi, wj) = (AngularLanes::<D>::gather(w, i), AngularLanes::<D>::gather(w, j));
+            rel = rel - D::spin_velocity_lanes(wi * lever.0 + wj * lever.1, normal);
+        }
+        let (mi, mj) = (F64s::gather(m, i), F64s::gather(m, j));
+        PairGeometry {
+            touch: !dist2.ge(reach * reach),
+            input: ContactLanes {
+                normal,
+                overlap,
+                relative_velocity: rel,
+                effective_radius: ri * rj / reach,
+                effective_mass: mi * mj / (mi + mj),
+                dt: self.dt,
+                simd: t,
+            },
+            lever,
+            smaller: ri.min(rj),
+        }
+    }
+
+    /// Phase 1 for one block, [`LANES`] pairs at a time: the geometry and the law for all
+    /// lanes at once, then, pair by pair in order, what [`Self::block_scalar`] does with the
+    /// results. The same bits as [`Self::block_scalar`].
+    #[inline(always)]
+    fn block_lanes<const PERIODIC: bool, const TRACK: bool>(
+        &self,
+        t: Simd,
+        c: BlockColumns<'_, D, L::State>,
+    ) -> Result<StageEnergy, StepError> {
+        let mut energy = StageEnergy::default();
+        let end = c.first + c.out_force.len();
+        let mat = self.particles.material();
+        let mut crossing = 0;
+        for (index, batch) in c.pairs.chunks(LANES).enumerate() {
+            let start = index * LANES;
+            let len = batch.len();
+            // Lanes past the last pair repeat it; their results are dropped.
+            let lane = |l: usize| l.min(len - 1);
+            let pairs: [(u32, u32); LANES] = match batch.try_into() {
+                Ok(full) => full,
+                Err(_) => std::array::from_fn(|l| batch[lane(l)]),
+            };
+            let g = self.geometry::<PERIODIC>(t, &pairs);
+            let params = if self.params.materials() == 1 {
+                [self.params.get(0, 0); LANES]
+            } else {
+                std::array::from_fn(|l| self.params.get(mat[pairs[l].0 as usize], mat[pairs[l].1 as usize]))
+            };
+            let mut state: [L::State; LANES] = std::array::from_fn(|l| c.state[start + lane(l)]);
+            let out = self.law.force_lanes(&params, &g.input, &mut state);
+            let force = out.force.to_lanes();
+            // The moments arm x F on both particles from the one product n x F.
+            let (on_i, on_j) = if self.rotation {
+                let nf = D::cross_lanes(g.input.normal, out.force);
+                ((nf * g.lever.0).to_lanes(), (nf * -g.lever.1).to_lanes())
+            } else {
+                ([D::Angular::ZERO; LANES], [D::Angular::ZERO; LANES])
+            };
+            let strain = out.strain_energy.to_array();
+            let (friction, viscous) = (out.friction_dissipated.to_array(), out.viscous_dissipated.to_array());
+            let limit = t.splat(self.settings.max_overlap_fraction) * g.smaller;
+            let too_deep = g.touch & g.input.overlap.gt(limit);
+            // The common batch: eight pairs, all touching, none too deep. Its states, flags
+            // and forces are stored at once; any other goes pair by pair.
+            let whole = len == LANES && g.touch.all() && !too_deep.any();
+            if whole {
+                c.state[start..start + LANES].copy_from_slice(&state);
+                c.touching[start..start + LANES].fill(true);
+                c.force[start..start + LANES].copy_from_slice(&force);
+                if TRACK {
+                    for l in 0..LANES {
+                        energy.strain += strain[l];
+                        energy.friction += friction[l];
+                        energy.viscous += viscous[l];
+                    }
+                }
+            }
+            for (l, &(i, j)) in batch.iter().enumerate() {
+                let (k, i, j) = (start + l, i as usize, j as usize);
+                let touches = whole || g.touch.test(l);
+                if !whole {
+                    if !touches {
+                        if c.touching[k] {
+                            c.touching[k] = false;
+                            c.state[k] = L::State::default();
+                            c.force[k] = D::Vector::ZERO;
+                        }
+                    } else {
+                        if too_deep.test(l) {
+                            let input = g.input.inputs()[l];
+                            let approach = -input.relative_velocity.dot(input.normal);
+                            let (overlap, smaller) = (input.overlap, g.smaller.to_array()[l]);
+                            let (s, dt) = (self.settings, self.dt);
+                            return Err(overlap_error(s, self.step, (i, j), overlap, smaller, approach, dt));
+                        }
+                        c.state[k] = state[l];
+                        c.touching[k] = true;
+                        c.force[k] = force[l];
+                        if TRACK {
+                            energy.strain += strain[l];
+                            energy.friction += friction[l];
+                            energy.viscous += viscous[l];
+                        }
+                    }
+                }
+                if touches {
+                    let (f, li) = (force[l], i - c.first);
+                    c.out_force[li] -= f;
+                    if self.rotation {
+                        c.out_moment[li] -= on_i[l];
+                    }
+                    if j < end {
+                        c.out_force[j - c.first] += f;
+                        if self.rotation {
+                            c.out_moment[j - c.first] += on_j[l];
+                        }
+                    } else if self.rotation {
+                        c.deferred[crossing] = on_j[l];
+                    }
+                }
+                if j >= end {
+                    crossing += 1;
+                }
+            }
+        }
+        Ok(energy)
+    }
+
+    /// [`Self::block_lanes`] compiled for AVX-512.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl")]
+    fn block_lanes_avx512<const PERIODIC: bool, const TRACK: bool>(
+        &self,
+        t: Simd,
+        c: BlockColumns<'_, D, L::State>,
+    ) -> Result<StageEnergy, StepError> {
+        self.block_lanes::<PERIODIC, TRACK>(t, c)
+    }
+
+    /// Phase 1 for one block: in lanes when the kernel has the token, else pair by pair.
+    fn block_pairs<const PERIODIC: bool, const TRACK: bool>(
+        &self,
+        c: BlockColumns<'_, D, L::State>,
+    ) -> Result<StageEnergy, StepError> {
+        match self.simd {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the token exists only when the CPU has AVX-512F and VL.
+            Some(t) => unsafe { self.block_lanes_avx512::<PERIODIC, TRACK>(t, c) },
+            #[cfg(not(target_arch = "x86_64"))]
+            Some(t) => self.block_lanes::<PERIODIC, TRACK>(t, c),
+            None => self.block_scalar::<PERIODIC, TRACK>(c),
+        }
     }
 
     /// Phase 2 for the particles `first..first + out_force.len()`: adds the crossing pairs

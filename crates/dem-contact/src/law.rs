@@ -7,7 +7,8 @@
 //! pair stays in contact (LAMMPS GRANULAR's history). A law written outside this crate plugs
 //! into [`crate::ContactStage`] unchanged.
 
-use dem_core::Dim;
+use dem_core::lanes::{F64s, Lanes, Simd, LANES};
+use dem_core::{Dim, Vector, VectorLanes};
 use std::fmt::Debug;
 
 /// Geometry and kinematics of one contact. Body 1 is the first particle of the pair (or the
@@ -26,6 +27,72 @@ pub struct ContactInput<D: Dim> {
     pub effective_mass: f64,
     /// Time step (s).
     pub dt: f64,
+}
+
+/// [`ContactInput`] for [`LANES`] contacts, lane `l` being contact `l`.
+#[derive(Copy, Clone, Debug)]
+pub struct ContactLanes<D: Dim> {
+    /// Unit normals.
+    pub normal: VectorLanes<D>,
+    /// Overlaps (m); a lane that does not touch may hold any value.
+    pub overlap: F64s,
+    /// Relative velocities at the contact points (m/s).
+    pub relative_velocity: VectorLanes<D>,
+    /// Effective radii (m).
+    pub effective_radius: F64s,
+    /// Effective masses (kg).
+    pub effective_mass: F64s,
+    /// Time step (s).
+    pub dt: f64,
+    /// The token that makes lane values.
+    pub simd: Simd,
+}
+
+impl<D: Dim> ContactLanes<D> {
+    /// The input of each contact.
+    #[inline(always)]
+    pub fn inputs(&self) -> [ContactInput<D>; LANES] {
+        let (normal, relative_velocity) = (self.normal.to_lanes(), self.relative_velocity.to_lanes());
+        let (overlap, effective_radius) = (self.overlap.to_array(), self.effective_radius.to_array());
+        let effective_mass = self.effective_mass.to_array();
+        std::array::from_fn(|l| ContactInput {
+            normal: normal[l],
+            overlap: overlap[l],
+            relative_velocity: relative_velocity[l],
+            effective_radius: effective_radius[l],
+            effective_mass: effective_mass[l],
+            dt: self.dt,
+        })
+    }
+}
+
+/// [`ContactOutput`] for [`LANES`] contacts.
+#[derive(Copy, Clone, Debug)]
+pub struct OutputLanes<D: Dim> {
+    /// Forces on body 2 (N).
+    pub force: VectorLanes<D>,
+    /// Normal force magnitudes (N).
+    pub normal_force: F64s,
+    /// Stored elastic energies (J).
+    pub strain_energy: F64s,
+    /// Energies dissipated by slip this step (J).
+    pub friction_dissipated: F64s,
+    /// Energies dissipated by dashpots this step (J).
+    pub viscous_dissipated: F64s,
+}
+
+impl<D: Dim> OutputLanes<D> {
+    /// Lanes gathered from one output per contact.
+    #[inline(always)]
+    pub fn from_outputs(t: Simd, out: &[ContactOutput<D>; LANES]) -> Self {
+        Self {
+            force: Lanes::from_lanes(t, &std::array::from_fn(|l| out[l].force)),
+            normal_force: t.from_fn(|l| out[l].normal_force),
+            strain_energy: t.from_fn(|l| out[l].strain_energy),
+            friction_dissipated: t.from_fn(|l| out[l].friction_dissipated),
+            viscous_dissipated: t.from_fn(|l| out[l].viscous_dissipated),
+        }
+    }
 }
 
 /// Normal and shear stiffness of a contact (N/m), for the time step.
@@ -61,6 +128,22 @@ pub trait ContactLaw<D: Dim>: Send + Sync + crate::MaybeSerde {
 
     /// Updates `state` and returns the contact force for one step.
     fn force(&self, params: &Self::Params, input: &ContactInput<D>, state: &mut Self::State) -> ContactOutput<D>;
+
+    /// [`ContactLaw::force`] for [`LANES`] contacts at once: `params[l]`, lane `l` of `input`
+    /// and `state[l]` are contact `l`'s. A law that overrides this must give every lane the
+    /// bits `force` gives it (the contact kernel calls this for every pair); the default calls
+    /// `force` lane by lane.
+    #[inline(always)]
+    fn force_lanes(
+        &self,
+        params: &[&Self::Params; LANES],
+        input: &ContactLanes<D>,
+        state: &mut [Self::State; LANES],
+    ) -> OutputLanes<D> {
+        let inputs = input.inputs();
+        let out = std::array::from_fn(|l| self.force(params[l], &inputs[l], &mut state[l]));
+        OutputLanes::from_outputs(input.simd, &out)
+    }
 
     /// Stiffness of a contact at overlap `overlap` (tangent stiffness for non-linear laws), for
     /// the time-step estimate.
@@ -128,4 +211,48 @@ pub fn update_shear_force<D: Dim>(
     } else {
         0.0
     }
+}
+
+/// [`update_shear_force`] in every lane, with the same arithmetic: both sides of each branch
+/// are computed and the one `update_shear_force` would take is kept. `limit` is the Coulomb
+/// bound mu F_n, computed by the caller as `friction * normal_force`.
+#[inline(always)]
+pub fn update_shear_force_lanes<D: Dim>(
+    t: Simd,
+    shear: &mut VectorLanes<D>,
+    normal: VectorLanes<D>,
+    tangential_velocity: VectorLanes<D>,
+    k_shear: F64s,
+    limit: F64s,
+    dt: f64,
+) -> F64s {
+    let zero = t.splat(0.0);
+    let no_force = VectorLanes::<D>::splat(t, D::Vector::ZERO);
+    let old = shear.norm_squared();
+    let off_plane = shear.dot(normal);
+    let projected = *shear - normal * off_plane;
+    let p2 = projected.norm_squared();
+    let s2 = off_plane * off_plane;
+    let series = projected * (t.splat(1.0) + t.splat(0.5) * (s2 / p2));
+    let small_turn = s2.lt(t.splat(1e-8) * p2);
+    // The square root and division of the exact rescale only when some lane needs them
+    // (the normal turned by more than 1e-4 rad), as the branch of the scalar update.
+    let turned = if (!small_turn).any() {
+        small_turn.select(series, projected * (old / p2).sqrt())
+    } else {
+        series
+    };
+    let turned = p2.le(zero).select(no_force, turned);
+    *shear = old.gt(zero).select(turned, *shear);
+    *shear = *shear - tangential_velocity * (k_shear * t.splat(dt));
+    let trial2 = shear.norm_squared();
+    let slips = trial2.gt(limit * limit);
+    if !slips.any() {
+        return zero;
+    }
+    let trial = trial2.sqrt();
+    let slip = (trial - limit) / k_shear;
+    let limited = trial.gt(zero).select(*shear * (limit / trial), no_force);
+    *shear = slips.select(limited, *shear);
+    slips.select(limit * slip, zero)
 }

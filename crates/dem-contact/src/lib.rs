@@ -48,7 +48,10 @@ mod wall;
 pub use boundary::{Boundary, Servo};
 pub use dashpot::Dashpot;
 pub use hertz::{ElasticMaterial, HertzMindlin, HertzParams};
-pub use law::{update_shear_force, ContactInput, ContactLaw, ContactOutput, Stiffness};
+pub use law::{
+    update_shear_force, update_shear_force_lanes, ContactInput, ContactLanes, ContactLaw, ContactOutput, OutputLanes,
+    Stiffness,
+};
 pub use linear::{LinearLaw, LinearParams, ShearForce};
 pub use pairs::PairTable;
 pub use stage::{ContactSettings, ContactStage, TouchingPairs};

@@ -9,8 +9,12 @@
 //! * Stored energy: F_n^2 / (2 k_n) + |F_s|^2 / (2 k_s).
 
 use crate::dashpot::Dashpot;
-use crate::law::{update_shear_force, ContactInput, ContactLaw, ContactOutput, Stiffness};
-use dem_core::{non_negative, positive, Dim, InputError, Vector};
+use crate::law::{
+    update_shear_force, update_shear_force_lanes, ContactInput, ContactLanes, ContactLaw, ContactOutput, OutputLanes,
+    Stiffness,
+};
+use dem_core::lanes::{F64s, Lanes, Mask, Simd, LANES};
+use dem_core::{non_negative, positive, Dim, InputError, Vector, VectorLanes};
 
 /// Parameters of the linear law for one material pair.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -124,6 +128,23 @@ impl<D: Dim> ContactLaw<D> for LinearLaw {
         }
     }
 
+    /// The same steps as `force` ([`linear_lanes`]).
+    #[inline(always)]
+    fn force_lanes(
+        &self,
+        p: &[&LinearParams; LANES],
+        c: &ContactLanes<D>,
+        state: &mut [Self::State; LANES],
+    ) -> OutputLanes<D> {
+        if p.iter().all(|q| std::ptr::eq(*q, p[0])) {
+            // One material pair for all lanes (always so with one material): its parameters
+            // are splat, and the dashpot rule is matched once.
+            linear_lanes(&Spread::One(p[0]), c, state)
+        } else {
+            linear_lanes(&Spread::Each(p), c, state)
+        }
+    }
+
     fn stiffness(&self, p: &LinearParams, _overlap: f64, _r: f64) -> Stiffness {
         Stiffness {
             normal: p.normal_stiffness,
@@ -133,5 +154,198 @@ impl<D: Dim> ContactLaw<D> for LinearLaw {
 
     fn normal_damping(&self, p: &LinearParams, m: f64, _overlap: f64, _r: f64) -> f64 {
         p.normal_damping.coefficient(m, p.normal_stiffness)
+    }
+}
+
+/// The parameters of [`LANES`] contacts: one pair's for all, or each lane's own.
+enum Spread<'a> {
+    One(&'a LinearParams),
+    Each(&'a [&'a LinearParams; LANES]),
+}
+
+impl Spread<'_> {
+    /// A parameter in every lane.
+    #[inline(always)]
+    fn get(&self, t: Simd, field: impl Fn(&LinearParams) -> f64) -> F64s {
+        match self {
+            Spread::One(p) => t.splat(field(p)),
+            Spread::Each(p) => t.from_fn(|l| field(p[l])),
+        }
+    }
+    /// A flag in every lane.
+    #[inline(always)]
+    fn flag(&self, t: Simd, field: impl Fn(&LinearParams) -> bool) -> Mask {
+        match self {
+            Spread::One(p) => t.mask(|_| field(p)),
+            Spread::Each(p) => t.mask(|l| field(p[l])),
+        }
+    }
+    /// A dashpot's coefficient in every lane, for effective masses `m` and stiffnesses `k`.
+    #[inline(always)]
+    fn dashpot(&self, t: Simd, rule: impl Fn(&LinearParams) -> Dashpot, m: F64s, k: F64s) -> F64s {
+        match self {
+            Spread::One(p) => rule(p).coefficient_lanes(t, m, k),
+            Spread::Each(p) => {
+                let (m, k) = (m.to_array(), k.to_array());
+                t.from_fn(|l| rule(p[l]).coefficient(m[l], k[l]))
+            }
+        }
+    }
+}
+
+/// [`LinearLaw::force`]'s steps for [`LANES`] contacts; the branches become selections.
+#[inline(always)]
+fn linear_lanes<D: Dim>(
+    p: &Spread<'_>,
+    c: &ContactLanes<D>,
+    state: &mut [ShearForce<D::Vector>; LANES],
+) -> OutputLanes<D> {
+    let t = c.simd;
+    let zero = t.splat(0.0);
+    let half = t.splat(0.5);
+    let dt = t.splat(c.dt);
+    let kn = p.get(t, |q| q.normal_stiffness);
+    let ks = p.get(t, |q| q.shear_stiffness);
+    let m = c.effective_mass;
+    let vn = c.relative_velocity.dot(c.normal);
+    let cn = p.dashpot(t, |q| q.normal_damping, m, kn);
+    let spring = kn * c.overlap;
+    let pushed = spring - cn * vn;
+    let fn_total = p.flag(t, |q| q.dashpot_tension).select(pushed, pushed.max(zero));
+    let fn_dashpot = fn_total - spring;
+    let vt = c.relative_velocity - c.normal * vn;
+    let mut spring_shear = VectorLanes::<D>::from_lanes(t, &std::array::from_fn(|l| state[l].force));
+    let friction_dissipated = update_shear_force_lanes::<D>(
+        t,
+        &mut spring_shear,
+        c.normal,
+        vt,
+        ks,
+        p.get(t, |q| q.friction) * fn_total.max(zero),
+        c.dt,
+    );
+    for (s, f) in state.iter_mut().zip(spring_shear.to_lanes()) {
+        s.force = f;
+    }
+    let cs = p.dashpot(t, |q| q.shear_damping, m, ks);
+    let damped = friction_dissipated.eq(zero) & cs.gt(zero);
+    let viscous = -fn_dashpot * vn * dt;
+    OutputLanes {
+        force: c.normal * fn_total + damped.select(spring_shear - vt * cs, spring_shear),
+        normal_force: fn_total,
+        strain_energy: half * spring * c.overlap + half * spring_shear.norm_squared() / ks,
+        friction_dissipated,
+        viscous_dissipated: damped.select(viscous + cs * vt.norm_squared() * dt, viscous),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dem_core::{D2, D3};
+    use proptest::prelude::*;
+
+    /// One contact's draw: overlap, normal angle, relative velocity, stored shear force (its
+    /// off-plane part turned by `tilt`), effective mass, and which of two materials it has.
+    type Draw = (f64, f64, [f64; 3], [f64; 3], f64, f64, usize);
+
+    fn contact() -> impl Strategy<Value = Draw> {
+        (
+            -1e-3..2e-3f64,
+            0.0..6.3f64,
+            prop::array::uniform3(-2.0..2.0f64),
+            prop::array::uniform3(-50.0..50.0f64),
+            prop::sample::select(vec![0.0, 1e-6, 0.3]),
+            0.1..10.0f64,
+            0..2usize,
+        )
+    }
+
+    fn materials(rules: (usize, usize), tension: bool) -> [LinearParams; 2] {
+        let dashpot = |k: usize| {
+            [
+                Dashpot::None,
+                Dashpot::CriticalRatio(0.3),
+                Dashpot::MassProportional(40.0),
+            ][k]
+        };
+        let a = LinearParams::new(1e5, 4e4, 0.4)
+            .unwrap()
+            .with_normal_damping(dashpot(rules.0))
+            .unwrap()
+            .with_shear_damping(dashpot(rules.1))
+            .unwrap()
+            .with_dashpot_tension(tension);
+        let b = LinearParams::new(3e6, 1e6, 0.0).unwrap();
+        [a, b]
+    }
+
+    /// Lane `l` of `force_lanes` equals `force` on contact `l`, bit for bit: force, energies
+    /// and the new state.
+    fn lanes_equal_scalar<D: Dim>(draws: &[Draw], rules: (usize, usize), tension: bool, each: bool) {
+        let Some(t) = dem_core::lanes::Simd::detect() else {
+            return;
+        };
+        let mats = materials(rules, tension);
+        let vec = |c: [f64; 3]| D::from_3d(glam::DVec3::from_array(c));
+        let inputs: [ContactInput<D>; LANES] = std::array::from_fn(|l| {
+            let (overlap, angle, v, _, _, m, _) = draws[l];
+            let normal = vec([angle.cos(), angle.sin() * 0.6, angle.sin() * 0.8]);
+            let normal = normal * (1.0 / normal.norm());
+            ContactInput {
+                normal,
+                overlap,
+                relative_velocity: vec(v),
+                effective_radius: 0.5,
+                effective_mass: m,
+                dt: 1e-4,
+            }
+        });
+        let states: [ShearForce<D::Vector>; LANES] = std::array::from_fn(|l| {
+            let (_, _, _, f, tilt, _, _) = draws[l];
+            let n = inputs[l].normal;
+            let f = vec(f);
+            ShearForce {
+                force: f - n * f.dot(n) + n * (tilt * f.norm()),
+            }
+        });
+        let params: [&LinearParams; LANES] = std::array::from_fn(|l| &mats[if each { draws[l].6 } else { 0 }]);
+        let lanes = ContactLanes::<D> {
+            normal: Lanes::from_lanes(t, &inputs.map(|c| c.normal)),
+            overlap: t.from_fn(|l| inputs[l].overlap),
+            relative_velocity: Lanes::from_lanes(t, &inputs.map(|c| c.relative_velocity)),
+            effective_radius: t.splat(0.5),
+            effective_mass: t.from_fn(|l| inputs[l].effective_mass),
+            dt: 1e-4,
+            simd: t,
+        };
+        let mut lane_states = states;
+        let out = LinearLaw.force_lanes(&params, &lanes, &mut lane_states);
+        let (force, normal) = (out.force.to_lanes(), out.normal_force.to_array());
+        let energies = [out.strain_energy, out.friction_dissipated, out.viscous_dissipated].map(F64s::to_array);
+        for l in 0..LANES {
+            let mut state = states[l];
+            let want = LinearLaw.force(params[l], &inputs[l], &mut state);
+            assert_eq!(force[l], want.force, "lane {l}");
+            assert_eq!(normal[l].to_bits(), want.normal_force.to_bits(), "lane {l}");
+            let w = [want.strain_energy, want.friction_dissipated, want.viscous_dissipated];
+            for (k, e) in energies.iter().enumerate() {
+                assert_eq!(e[l].to_bits(), w[k].to_bits(), "lane {l}, energy {k}");
+            }
+            assert_eq!(lane_states[l], state, "lane {l}");
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn linear_lanes_equal_the_scalar_law(
+            draws in prop::collection::vec(contact(), LANES),
+            rules in (0..3usize, 0..3usize),
+            tension: bool,
+            each: bool,
+        ) {
+            lanes_equal_scalar::<D3>(&draws, rules, tension, each);
+            lanes_equal_scalar::<D2>(&draws, rules, tension, each);
+        }
     }
 }

@@ -4,6 +4,7 @@
 //! its angular quantity (a scalar about the out-of-plane axis in 2D, a `DVec3` in 3D) and its
 //! orientation (an angle in 2D, a unit quaternion in 3D), plus the few operations that differ.
 
+use crate::lanes::{self, F64s, V2s, V3s};
 use glam::{DQuat, DVec2, DVec3};
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
@@ -37,6 +38,8 @@ pub trait Vector:
     + SubAssign
     + MaybeSerde
 {
+    /// Lanes of this quantity, for kernels that evaluate [`lanes::LANES`] contacts at once.
+    type Lanes: lanes::Lanes<Scalar = Self>;
     /// Number of components.
     const N: usize;
     /// The zero vector.
@@ -70,6 +73,7 @@ pub trait Vector:
 }
 
 impl Vector for f64 {
+    type Lanes = F64s;
     const N: usize = 1;
     const ZERO: Self = 0.0;
     #[inline]
@@ -99,8 +103,9 @@ impl Vector for f64 {
 }
 
 macro_rules! glam_vector {
-    ($t:ty, $n:expr) => {
+    ($t:ty, $lanes:ty, $n:expr) => {
         impl Vector for $t {
+            type Lanes = $lanes;
             const N: usize = $n;
             const ZERO: Self = <$t>::ZERO;
             #[inline]
@@ -134,8 +139,8 @@ macro_rules! glam_vector {
         }
     };
 }
-glam_vector!(DVec2, 2);
-glam_vector!(DVec3, 3);
+glam_vector!(DVec2, V2s, 2);
+glam_vector!(DVec3, V3s, 3);
 
 /// The spatial dimension of a scene.
 pub trait Dim: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'static + MaybeSerde {
@@ -161,6 +166,10 @@ pub trait Dim: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'stati
     fn cross(r: Self::Vector, f: Self::Vector) -> Self::Angular;
     /// Velocity of a point at lever arm `r` on a body spinning at `w`: `w x r`.
     fn spin_velocity(w: Self::Angular, r: Self::Vector) -> Self::Vector;
+    /// [`Dim::cross`] in every lane, with the same arithmetic.
+    fn cross_lanes(r: VectorLanes<Self>, f: VectorLanes<Self>) -> AngularLanes<Self>;
+    /// [`Dim::spin_velocity`] in every lane, with the same arithmetic.
+    fn spin_velocity_lanes(w: AngularLanes<Self>, r: VectorLanes<Self>) -> VectorLanes<Self>;
     /// Orientation after turning at angular velocity `w` for `dt`.
     fn rotate(q: Self::Rotation, w: Self::Angular, dt: f64) -> Self::Rotation;
     /// True when every component of an orientation is finite.
@@ -184,6 +193,11 @@ pub trait Dim: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'stati
         v
     }
 }
+
+/// Lanes of a dimension's vectors.
+pub type VectorLanes<D> = <<D as Dim>::Vector as Vector>::Lanes;
+/// Lanes of a dimension's angular quantities.
+pub type AngularLanes<D> = <<D as Dim>::Angular as Vector>::Lanes;
 
 /// Two dimensions: discs of unit thickness in the x-y plane (plane stress on rigid cylinders).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
@@ -215,6 +229,17 @@ impl Dim for D2 {
     #[inline]
     fn spin_velocity(w: f64, r: DVec2) -> DVec2 {
         DVec2::new(-w * r.y, w * r.x)
+    }
+    #[inline(always)]
+    fn cross_lanes(r: V2s, f: V2s) -> F64s {
+        r.cross(f)
+    }
+    #[inline(always)]
+    fn spin_velocity_lanes(w: F64s, r: V2s) -> V2s {
+        V2s {
+            x: -w * r.y,
+            y: w * r.x,
+        }
     }
     #[inline]
     fn rotate(q: f64, w: f64, dt: f64) -> f64 {
@@ -267,6 +292,14 @@ impl Dim for D3 {
     }
     #[inline]
     fn spin_velocity(w: DVec3, r: DVec3) -> DVec3 {
+        w.cross(r)
+    }
+    #[inline(always)]
+    fn cross_lanes(r: V3s, f: V3s) -> V3s {
+        r.cross(f)
+    }
+    #[inline(always)]
+    fn spin_velocity_lanes(w: V3s, r: V3s) -> V3s {
         w.cross(r)
     }
     /// q <- exp(w dt / 2) q, renormalised: exact for a constant spin over the step.

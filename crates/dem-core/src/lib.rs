@@ -64,6 +64,7 @@ mod error;
 pub mod grid;
 mod history;
 mod integrator;
+pub mod lanes;
 mod particles;
 pub mod periodic;
 mod spring;
@@ -72,7 +73,7 @@ mod timestep;
 pub mod verify;
 mod world;
 
-pub use dim::{Dim, MaybeSerde, Vector, D2, D3};
+pub use dim::{AngularLanes, Dim, MaybeSerde, Vector, VectorLanes, D2, D3};
 pub use energy::EnergyReport;
 pub use error::{finite, finite_vector, non_negative, positive, InputError, StepError};
 pub use history::History;

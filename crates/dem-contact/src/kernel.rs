@@ -53,10 +53,18 @@ pub(crate) struct Blocks {
     /// Crossing pairs in pair order; `crossing_start[b]..` are those of block `b`.
     crossing: Vec<u32>,
     crossing_start: Vec<usize>,
-    /// Ranks into `crossing` of the crossing pairs ending at each particle, in pair order:
-    /// `ending[ending_start[a]..ending_start[a + 1]]`.
+    /// The particles at which crossing pairs end, in order; `ends_start[b]..ends_start[b + 1]`
+    /// are those of block `b`.
+    ends_at: Vec<u32>,
+    ends_start: Vec<usize>,
+    /// Ranks into `crossing` of the crossing pairs ending at `ends_at[e]`, in pair order:
+    /// `ending[ending_start[e]..ending_start[e + 1]]`.
     ending_start: Vec<u32>,
     ending: Vec<u32>,
+    /// Scratch of the build: per particle, crossing pairs ending there, then its entry in
+    /// `ends_at`; per entry, the next free place in its run.
+    count_at: Vec<u32>,
+    next: Vec<u32>,
     /// The neighbour-list build and particle count this index was made for.
     pub built_for: Option<(u64, usize)>,
 }
@@ -94,30 +102,54 @@ impl Blocks {
         }
         self.pair_start.push(pairs.len());
         self.crossing_start.push(self.crossing.len());
-        self.ending_start.clear();
-        self.ending_start.resize(n + 1, 0);
+        // Count the crossing pairs ending at each particle, then give each particle with any
+        // a run of `ending`, in particle order.
+        self.count_at.clear();
+        self.count_at.resize(n, 0);
         for &k in &self.crossing {
-            self.ending_start[pairs[k as usize].1 as usize + 1] += 1;
+            self.count_at[pairs[k as usize].1 as usize] += 1;
         }
+        self.ends_at.clear();
+        self.ending_start.clear();
+        self.ends_start.clear();
+        let mut total = 0;
         for a in 0..n {
-            self.ending_start[a + 1] += self.ending_start[a];
+            while self.ends_start.len() <= a / size {
+                self.ends_start.push(self.ends_at.len());
+            }
+            let c = self.count_at[a];
+            if c > 0 {
+                // From here on, count_at[a] is the particle's entry in ends_at.
+                self.count_at[a] = self.ends_at.len() as u32;
+                self.ends_at.push(a as u32);
+                self.ending_start.push(total);
+                total += c;
+            }
         }
+        while self.ends_start.len() <= count {
+            self.ends_start.push(self.ends_at.len());
+        }
+        self.ending_start.push(total);
+        // Fill the runs in pair order.
+        self.next.clear();
+        self.next.extend_from_slice(&self.ending_start);
         self.ending.clear();
         self.ending.resize(self.crossing.len(), 0);
-        // Fill each particle's run from its back, walking the crossing pairs backwards: runs
-        // come out in pair order, and each run's end moves down to its start.
-        for (c, &k) in self.crossing.iter().enumerate().rev() {
-            let end = &mut self.ending_start[pairs[k as usize].1 as usize + 1];
-            *end -= 1;
-            self.ending[*end as usize] = c as u32;
+        for (c, &k) in self.crossing.iter().enumerate() {
+            let e = self.count_at[pairs[k as usize].1 as usize] as usize;
+            self.ending[self.next[e] as usize] = c as u32;
+            self.next[e] += 1;
         }
-        self.ending_start.rotate_left(1);
-        self.ending_start[n] = self.crossing.len() as u32;
         self.built_for = Some((build, n));
     }
 
     fn count(&self) -> usize {
         self.pair_start.len() - 1
+    }
+
+    /// The entries of `ends_at` in block `b`.
+    fn ends_of(&self, b: usize) -> std::ops::Range<usize> {
+        self.ends_start[b]..self.ends_start[b + 1]
     }
 }
 
@@ -451,25 +483,28 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         }
     }
 
-    /// Phase 2 for the particles `first..first + out_force.len()`: adds the crossing pairs
-    /// that end there.
-    fn block_crossings(
+    /// Phase 2 for the particles `ends_at[e]`, `e` in `ends` (those of one block, or all),
+    /// whose sums `out_force` and `out_moment` hold from particle `first` on: adds the
+    /// crossing pairs that end there.
+    #[allow(clippy::too_many_arguments)]
+    fn crossings(
         &self,
         blocks: &Blocks,
         table: (&[bool], &[D::Vector]),
         deferred: &[D::Angular],
+        ends: std::ops::Range<usize>,
         first: usize,
         out_force: &mut [D::Vector],
         out_moment: &mut [D::Angular],
     ) {
         let (touching, force) = table;
-        for (l, f) in out_force.iter_mut().enumerate() {
-            let a = first + l;
-            let ending = &blocks.ending[blocks.ending_start[a] as usize..blocks.ending_start[a + 1] as usize];
+        for e in ends {
+            let l = blocks.ends_at[e] as usize - first;
+            let ending = &blocks.ending[blocks.ending_start[e] as usize..blocks.ending_start[e + 1] as usize];
             for &c in ending {
                 let k = blocks.crossing[c as usize] as usize;
                 if touching[k] {
-                    *f += force[k];
+                    out_force[l] += force[k];
                     if self.rotation {
                         out_moment[l] += deferred[c as usize];
                     }
@@ -547,12 +582,11 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                     .par_chunks_mut(size)
                     .zip(out.moment.par_chunks_mut(size))
                     .enumerate()
-                    .for_each(|(b, (f, m))| self.block_crossings(blocks, table, deferred, b * size, f, m));
+                    .for_each(|(b, (f, m))| self.crossings(blocks, table, deferred, blocks.ends_of(b), b * size, f, m));
             } else {
-                out.force
-                    .par_chunks_mut(size)
-                    .enumerate()
-                    .for_each(|(b, f)| self.block_crossings(blocks, table, deferred, b * size, f, &mut []));
+                out.force.par_chunks_mut(size).enumerate().for_each(|(b, f)| {
+                    self.crossings(blocks, table, deferred, blocks.ends_of(b), b * size, f, &mut [])
+                });
             }
             return Ok(());
         }
@@ -563,7 +597,15 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         if !blocks.crossing.is_empty() {
             let table = (&table.touching[..], &table.force[..]);
             let moment: &mut [D::Angular] = &mut out.moment;
-            self.block_crossings(blocks, table, deferred, 0, &mut out.force, moment);
+            self.crossings(
+                blocks,
+                table,
+                deferred,
+                0..blocks.ends_at.len(),
+                0,
+                &mut out.force,
+                moment,
+            );
         }
         Ok(())
     }
@@ -625,6 +667,7 @@ mod tests {
             (0, 2600),
             (1, 2499),
             (2, 4000),
+            (3, 2600),
             (2499, 2500),
             (2500, 2501),
             (2600, 4000),
@@ -633,14 +676,14 @@ mod tests {
         b.build(&pairs, 5000, 3);
         assert_eq!(Blocks::count_for(5000), 2);
         assert_eq!(b.size, 2500);
-        assert_eq!(b.pair_start, vec![0, 5, 7]);
-        assert_eq!(b.crossing, vec![1, 3, 4]);
-        assert_eq!(b.crossing_start, vec![0, 3, 3]);
-        let ending = |a: usize| b.ending[b.ending_start[a] as usize..b.ending_start[a + 1] as usize].to_vec();
-        assert_eq!(ending(2600), vec![0]);
-        assert_eq!(ending(4000), vec![1]);
-        assert_eq!(ending(2500), vec![2]);
-        assert!(ending(2501).is_empty() && ending(0).is_empty());
+        assert_eq!(b.pair_start, vec![0, 6, 8]);
+        assert_eq!(b.crossing, vec![1, 3, 4, 5]);
+        assert_eq!(b.crossing_start, vec![0, 4, 4]);
+        assert_eq!(b.ends_at, vec![2500, 2600, 4000]);
+        assert_eq!((b.ends_of(0), b.ends_of(1)), (0..0, 0..3));
+        let ending = |e: usize| b.ending[b.ending_start[e] as usize..b.ending_start[e + 1] as usize].to_vec();
+        // Particle 2600 receives two crossing pairs, in pair order.
+        assert_eq!((ending(0), ending(1), ending(2)), (vec![3], vec![0, 2], vec![1]));
         assert_eq!(b.built_for, Some((3, 5000)));
         assert_eq!((Blocks::count_for(10), Blocks::count_for(10_000_000)), (1, 16));
     }

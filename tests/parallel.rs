@@ -12,12 +12,14 @@ use dem::prelude::*;
 
 /// `count` particles at random in a periodic box with a floor, with seeded random velocities
 /// and spins.
-fn scene<D: WallDim>(count: usize, side: f64, lanes: bool) -> Simulation<D, ContactStage<D, LinearLaw>> {
+fn scene<D: WallDim>(count: usize, side: f64, way: Way) -> Simulation<D, ContactStage<D, LinearLaw>> {
     let up = D::DIM - 1;
     let mut gravity = D::Vector::ZERO;
     gravity.set(up, -9.81);
     let mut world = World::new(WorldConfig::<D> {
         gravity,
+        vector_lanes: way.lanes,
+        track_energy: way.ledger,
         ..WorldConfig::default()
     })
     .unwrap();
@@ -64,7 +66,6 @@ fn scene<D: WallDim>(count: usize, side: f64, lanes: bool) -> Simulation<D, Cont
     // blocks.
     let settings = ContactSettings {
         skin_fraction: 1.0,
-        vector_lanes: lanes,
         ..ContactSettings::default()
     };
     let mut contacts = ContactStage::new(LinearLaw, PairTable::uniform(law))
@@ -76,18 +77,20 @@ fn scene<D: WallDim>(count: usize, side: f64, lanes: bool) -> Simulation<D, Cont
     Simulation::new(world, contacts)
 }
 
-/// How a run is made: threads, and whether pairs go in vector lanes.
+/// How a run is made: threads, whether vector lanes are used, and whether the energy ledger
+/// is kept (without it, the integrator's plain path runs).
 #[derive(Copy, Clone)]
 struct Way {
     threads: usize,
     lanes: bool,
+    ledger: bool,
 }
 
 /// Runs `checkpoints` x `every` steps the `way` given; returns the restart bytes at each
 /// checkpoint and how many pairs changed from touching to apart or back along the way.
 fn run<D: WallDim>(way: Way, count: usize, side: f64, checkpoints: usize, every: u64) -> (Vec<Vec<u8>>, usize) {
     with_threads(way.threads, || {
-        let mut sim = scene::<D>(count, side, way.lanes);
+        let mut sim = scene::<D>(count, side, way);
         let mut states = Vec::new();
         let mut changes = 0;
         let mut before = std::collections::BTreeSet::new();
@@ -105,8 +108,10 @@ fn run<D: WallDim>(way: Way, count: usize, side: f64, checkpoints: usize, every:
             }
             states.push(dem::restart::save(&sim).unwrap());
         }
-        let e = sim.world.energy();
-        assert!(e.friction > 0.0, "contacts slid: {e:?}");
+        if way.ledger {
+            let e = sim.world.energy();
+            assert!(e.friction > 0.0, "contacts slid: {e:?}");
+        }
         (states, changes)
     })
     .unwrap()
@@ -127,15 +132,11 @@ fn same_bits<D: WallDim>(count: usize, side: f64, a: Way, b: Way) {
 const ONE: Way = Way {
     threads: 1,
     lanes: true,
+    ledger: true,
 };
-const TWO: Way = Way {
-    threads: 2,
-    lanes: true,
-};
-const PAIR_BY_PAIR: Way = Way {
-    threads: 1,
-    lanes: false,
-};
+const TWO: Way = Way { threads: 2, ..ONE };
+const PAIR_BY_PAIR: Way = Way { lanes: false, ..ONE };
+const NO_LEDGER: Way = Way { ledger: false, ..ONE };
 
 #[test]
 fn one_and_two_threads_give_the_same_bits_3d() {
@@ -147,7 +148,7 @@ fn one_and_two_threads_give_the_same_bits_2d() {
     same_bits::<D2>(6000, 100.0, ONE, TWO);
 }
 
-/// Where the CPU has no vector lanes both runs go pair by pair; say so.
+/// Where the CPU has no vector lanes both runs go one by one; say so.
 fn lanes_here() {
     if dem::core::lanes::Simd::detect().is_none() {
         eprintln!("this CPU has no AVX-512: both runs evaluate pairs one by one");
@@ -155,13 +156,31 @@ fn lanes_here() {
 }
 
 #[test]
-fn vector_lanes_and_pair_by_pair_give_the_same_bits_3d() {
+fn vector_lanes_and_one_by_one_give_the_same_bits_3d() {
     lanes_here();
     same_bits::<D3>(6000, 16.0, ONE, PAIR_BY_PAIR);
+    same_bits::<D3>(
+        6000,
+        16.0,
+        NO_LEDGER,
+        Way {
+            lanes: false,
+            ..NO_LEDGER
+        },
+    );
 }
 
 #[test]
-fn vector_lanes_and_pair_by_pair_give_the_same_bits_2d() {
+fn vector_lanes_and_one_by_one_give_the_same_bits_2d() {
     lanes_here();
     same_bits::<D2>(6000, 100.0, ONE, PAIR_BY_PAIR);
+    same_bits::<D2>(
+        6000,
+        100.0,
+        NO_LEDGER,
+        Way {
+            lanes: false,
+            ..NO_LEDGER
+        },
+    );
 }

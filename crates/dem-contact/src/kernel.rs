@@ -148,6 +148,7 @@ impl Blocks {
     }
 
     /// The entries of `ends_at` in block `b`.
+    #[cfg(any(feature = "parallel", test))]
     fn ends_of(&self, b: usize) -> std::ops::Range<usize> {
         self.ends_start[b]..self.ends_start[b + 1]
     }

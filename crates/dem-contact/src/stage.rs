@@ -15,7 +15,6 @@ use crate::pairs::PairTable;
 use crate::table::ContactTable;
 use crate::wall::WallDim;
 use dem_core::grid::CellGrid;
-use dem_core::lanes::Simd;
 use dem_core::{
     positive, ForceBuffers, ForceStage, InputError, Particles, Periodic, StageContext, StageEnergy, StepError, Vector,
 };
@@ -32,18 +31,6 @@ pub struct ContactSettings {
     /// Rebuild the neighbour list at every step, moved or not (LAMMPS `neigh_modify check
     /// no`): for measuring the cost of a rebuild; results are the same (default false).
     pub rebuild_every_step: bool,
-    /// Evaluate particle pairs eight at a time with the CPU's vector instructions when it has
-    /// them (AVX-512; see `dem_core::lanes`). The results are the same bits either way, so
-    /// this is a choice of how to run, as the thread count is, and restart files do not keep
-    /// it; off is for checking the sameness (default true).
-    #[cfg_attr(feature = "serde", serde(skip, default = "lanes_by_default"))]
-    pub vector_lanes: bool,
-}
-
-/// [`ContactSettings::vector_lanes`]'s default, for settings read from a restart file.
-#[cfg(feature = "serde")]
-fn lanes_by_default() -> bool {
-    true
 }
 
 impl Default for ContactSettings {
@@ -52,7 +39,6 @@ impl Default for ContactSettings {
             skin_fraction: 0.2,
             max_overlap_fraction: 0.5,
             rebuild_every_step: false,
-            vector_lanes: true,
         }
     }
 }
@@ -403,11 +389,7 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             rotation: ctx.rotation,
             dt: ctx.dt,
             step: ctx.step,
-            simd: if self.settings.vector_lanes {
-                Simd::detect()
-            } else {
-                None
-            },
+            simd: ctx.lanes,
         };
         let (table, energy) = (&mut self.particle_contacts, &mut self.energy);
         // Periodicity and the energy account are compile-time branches of the kernel.

@@ -22,9 +22,10 @@
 //! the force F_d = -alpha |F| sign(v), where F is the unbalanced force on that degree of freedom
 //! and v its current velocity.
 
-use crate::dim::{Dim, Vector};
+use crate::dim::{AngularLanes, Dim, Vector, VectorLanes};
 use crate::energy::StepSums;
 use crate::error::StepError;
+use crate::lanes::{Lanes, Simd, LANES};
 use crate::particles::Fixity;
 use crate::periodic::Periodic;
 
@@ -70,6 +71,8 @@ pub(crate) struct PassParams<D: Dim> {
     /// leapfrog's first kick is a half kick, v(dt/2) = v(0) + dt/2 a(0), which keeps the start
     /// second-order accurate.
     pub first: bool,
+    /// The lane token when the pass may use vector instructions.
+    pub lanes: Option<Simd>,
 }
 
 /// The columns a pass reads and writes.
@@ -261,7 +264,7 @@ pub(crate) fn integrate<D: Dim, const TRACK: bool>(
 
 /// [`integrate`] on one chunk whose first particle has index `first`.
 fn integrate_chunk<D: Dim, const TRACK: bool>(
-    c: PassColumns<'_, D>,
+    mut c: PassColumns<'_, D>,
     prm: &PassParams<D>,
     first: usize,
 ) -> Result<StepSums, StepError> {
@@ -280,7 +283,21 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
     let mut guard = D::Vector::ZERO;
     let mut angular_guard = D::Angular::ZERO;
     let mut orientations_finite = true;
-    for i in 0..n {
+    // The plain leapfrog of free particles goes in vector lanes where the CPU has them, the
+    // rest of the chunk (its last few particles, or all of it) one by one below.
+    let mut start = 0;
+    if fast && !(prm.rotation && has_applied_moment) && c.fixity.iter().all(|f| f.is_free()) {
+        if let Some(t) = prm.lanes {
+            start = n / LANES * LANES;
+            let cols = LeapfrogColumns::of(&mut c, start);
+            let g = leapfrog_lanes(t, cols, prm, kick);
+            sums.max_move2 = g.max_move2;
+            guard = g.guard;
+            angular_guard = g.angular_guard;
+            orientations_finite = g.orientations_finite;
+        }
+    }
+    for i in start..n {
         let inv_m = 1.0 / c.mass[i];
         let fix = c.fixity[i];
         // Translations.
@@ -404,6 +421,136 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
         }
     }
     Ok(sums)
+}
+
+/// The columns of the first particles of a chunk that the plain leapfrog reads and writes.
+struct LeapfrogColumns<'c, D: Dim> {
+    position: &'c mut [D::Vector],
+    velocity: &'c mut [D::Vector],
+    rotation: &'c mut [D::Rotation],
+    angular_velocity: &'c mut [D::Angular],
+    mass: &'c [f64],
+    inertia: &'c [f64],
+    force: &'c [D::Vector],
+    moment: &'c [D::Angular],
+}
+
+impl<'c, D: Dim> LeapfrogColumns<'c, D> {
+    /// The first `n` particles of `c` (a multiple of [`LANES`]); the angular columns are
+    /// empty in a scene without rotation, and the orientations when they are not tracked.
+    fn of(c: &'c mut PassColumns<'_, D>, n: usize) -> Self {
+        let head = |len: usize| n.min(len);
+        let (nr, nw, ni, nm) = (
+            head(c.rotation.len()),
+            head(c.angular_velocity.len()),
+            head(c.inertia.len()),
+            head(c.moment.len()),
+        );
+        LeapfrogColumns {
+            position: &mut c.position[..n],
+            velocity: &mut c.velocity[..n],
+            rotation: &mut c.rotation[..nr],
+            angular_velocity: &mut c.angular_velocity[..nw],
+            mass: &c.mass[..n],
+            inertia: &c.inertia[..ni],
+            force: &c.force[..n],
+            moment: &c.moment[..nm],
+        }
+    }
+}
+
+/// What the lanes' pass reports: the largest squared move and the finiteness guards.
+struct LaneGuards<D: Dim> {
+    max_move2: f64,
+    guard: D::Vector,
+    angular_guard: D::Angular,
+    orientations_finite: bool,
+}
+
+/// The leapfrog of free particles without damping or applied loads, [`LANES`] at a time:
+/// a = F / m + g, v += kick a, x += dt v (and the same for spins and moments), with the
+/// arithmetic of [`integrate_chunk`]'s one-by-one path, so the same bits. Positions that leave
+/// a periodic box are wrapped one by one, as there.
+fn leapfrog_lanes<D: Dim>(t: Simd, c: LeapfrogColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        /// Compiled for AVX-512.
+        #[target_feature(enable = "avx512f,avx512vl")]
+        fn wide<D: Dim>(t: Simd, c: LeapfrogColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
+            leapfrog_lanes_body(t, c, prm, kick)
+        }
+        // SAFETY: the token exists only when the CPU has AVX-512F and VL.
+        unsafe { wide(t, c, prm, kick) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    leapfrog_lanes_body(t, c, prm, kick)
+}
+
+#[inline(always)]
+fn leapfrog_lanes_body<D: Dim>(t: Simd, c: LeapfrogColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
+    type V<D> = VectorLanes<D>;
+    type W<D> = AngularLanes<D>;
+    let (dt, one) = (t.splat(prm.dt), t.splat(1.0));
+    let (kick, gravity) = (t.splat(kick), V::<D>::splat(t, prm.gravity));
+    let mut max_move2 = t.splat(0.0);
+    let mut guard = V::<D>::splat(t, D::Vector::ZERO);
+    let mut angular_guard = W::<D>::splat(t, D::Angular::ZERO);
+    let mut orientations_finite = true;
+    let (lo, hi) = prm.periodic.bounds();
+    let n = c.position.len();
+    for at in (0..n).step_by(LANES) {
+        let group = at..at + LANES;
+        let inv_m = one / t.array(*<&[f64; LANES]>::try_from(&c.mass[group.clone()]).unwrap());
+        let rows = |col: &[D::Vector]| *<&[D::Vector; LANES]>::try_from(&col[group.clone()]).unwrap();
+        let a = V::<D>::from_lanes(t, &rows(c.force)) * inv_m + gravity;
+        let v = V::<D>::from_lanes(t, &rows(c.velocity)) + a * kick;
+        let dx = v * dt;
+        let x = V::<D>::from_lanes(t, &rows(c.position)) + dx;
+        max_move2 = dx.norm_squared().max(max_move2);
+        v.store((&mut c.velocity[group.clone()]).try_into().unwrap());
+        x.store((&mut c.position[group.clone()]).try_into().unwrap());
+        let mut outside = crate::lanes::Mask::default();
+        for k in 0..D::DIM {
+            let xk = x.component(k);
+            outside = outside | xk.lt(t.splat(lo[k])) | xk.ge(t.splat(hi[k]));
+        }
+        if outside.any() {
+            for i in group.clone() {
+                wrap_one(&prm.periodic, &mut c.position[i], None);
+            }
+        }
+        guard = guard + a + v + V::<D>::from_lanes(t, &rows(c.position));
+        if !prm.rotation {
+            continue;
+        }
+        let spins = |col: &[D::Angular]| *<&[D::Angular; LANES]>::try_from(&col[group.clone()]).unwrap();
+        let inv_i = one / t.array(*<&[f64; LANES]>::try_from(&c.inertia[group.clone()]).unwrap());
+        let al = W::<D>::from_lanes(t, &spins(c.moment)) * inv_i;
+        let w = W::<D>::from_lanes(t, &spins(c.angular_velocity)) + al * kick;
+        w.store((&mut c.angular_velocity[group.clone()]).try_into().unwrap());
+        angular_guard = angular_guard + al + w;
+        if prm.orientation {
+            for i in group {
+                c.rotation[i] = D::rotate(c.rotation[i], c.angular_velocity[i], prm.dt);
+                orientations_finite &= D::rotation_finite(c.rotation[i]);
+            }
+        }
+    }
+    let sum = |v: [f64; LANES]| v.iter().sum::<f64>();
+    let mut g = D::Vector::ZERO;
+    for k in 0..D::DIM {
+        g.set(k, sum(guard.component(k).to_array()));
+    }
+    let mut ag = D::Angular::ZERO;
+    for k in 0..D::ANGULAR_DOF {
+        ag.set(k, sum(angular_guard.component(k).to_array()));
+    }
+    LaneGuards {
+        max_move2: max_move2.to_array().into_iter().fold(0.0, f64::max),
+        guard: g,
+        angular_guard: ag,
+        orientations_finite,
+    }
 }
 
 /// The first particle of a chunk with a non-finite force, velocity, position, moment,

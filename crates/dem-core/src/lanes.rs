@@ -16,7 +16,7 @@
 use crate::dim::Vector;
 use glam::{DVec2, DVec3};
 use std::fmt;
-use std::ops::{Add, BitAnd, Div, Mul, Neg, Not, Sub};
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 #[cfg(target_arch = "x86_64")]
 use std::arch::x86_64::*;
@@ -135,8 +135,8 @@ pub struct F64s(
     #[cfg(not(target_arch = "x86_64"))] [f64; LANES],
 );
 
-/// One flag per lane (bit `l` for lane `l`).
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+/// One flag per lane (bit `l` for lane `l`); the default has none set.
+#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
 pub struct Mask(u8);
 
 /// Checked indices of [`LANES`] entries of a column (see [`Simd::indices`]).
@@ -298,6 +298,40 @@ impl F64s {
         std::array::from_fn(|k| t.from_fn(|l| rows[N * l + k]))
     }
 
+    /// The inverse of [`F64s::columns`]: writes `rows[N l + k]` from column `k`'s lane `l`.
+    #[inline(always)]
+    fn rows<const N: usize, const M: usize>(columns: [F64s; N], rows: &mut [f64; M]) {
+        assert!(M == N * LANES && (N == 2 || N == 3));
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: AVX-512F (a lane value exists); the stores write the M = 8 N values of `rows`.
+        unsafe {
+            let pick = |at: [i64; LANES]| _mm512_loadu_si512(at.as_ptr().cast());
+            let base = rows.as_mut_ptr();
+            let put = |p: usize, v: __m512d| _mm512_storeu_pd(base.add(LANES * p), v);
+            let (x, y) = (columns[0].0, columns[1].0);
+            if N == 2 {
+                put(0, _mm512_permutex2var_pd(x, pick([0, 8, 1, 9, 2, 10, 3, 11]), y));
+                put(1, _mm512_permutex2var_pd(x, pick([4, 12, 5, 13, 6, 14, 7, 15]), y));
+                return;
+            }
+            // x and y first (the first register picks from x at 0..8, y at 8..16), then z
+            // into the places left (z at 8..16 of the second pick).
+            let z = columns[N - 1].0;
+            let a = _mm512_permutex2var_pd(x, pick([0, 8, 0, 1, 9, 0, 2, 10]), y);
+            put(0, _mm512_permutex2var_pd(a, pick([0, 1, 8, 3, 4, 9, 6, 7]), z));
+            let b = _mm512_permutex2var_pd(x, pick([0, 3, 11, 0, 4, 12, 0, 5]), y);
+            put(1, _mm512_permutex2var_pd(b, pick([10, 1, 2, 11, 4, 5, 12, 7]), z));
+            let c = _mm512_permutex2var_pd(x, pick([13, 0, 6, 14, 0, 7, 15, 0]), y);
+            put(2, _mm512_permutex2var_pd(c, pick([0, 13, 2, 3, 14, 5, 6, 15]), z));
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        for (k, c) in columns.iter().enumerate() {
+            for (l, v) in c.0.iter().enumerate() {
+                rows[N * l + k] = *v;
+            }
+        }
+    }
+
     /// `col[at[l]]` in lane `l`.
     #[inline(always)]
     pub fn gather(col: &[f64], at: Indices) -> Self {
@@ -406,6 +440,15 @@ impl BitAnd for Mask {
     }
 }
 
+impl BitOr for Mask {
+    type Output = Mask;
+    /// Lanes set in either.
+    #[inline(always)]
+    fn bitor(self, o: Mask) -> Mask {
+        Mask(self.0 | o.0)
+    }
+}
+
 impl Not for Mask {
     type Output = Mask;
     /// Lanes not set.
@@ -427,6 +470,8 @@ pub trait Lanes:
     fn gather(col: &[Self::Scalar], at: Indices) -> Self;
     /// The lanes, one scalar each.
     fn to_lanes(self) -> [Self::Scalar; LANES];
+    /// Writes lane `l` to `out[l]`.
+    fn store(self, out: &mut [Self::Scalar; LANES]);
     /// Scalar product per lane, summed over components in order as [`Vector::dot`] does.
     fn dot(self, o: Self) -> F64s;
     /// `yes` in the lanes set in `m`, `no` in the others.
@@ -460,6 +505,10 @@ impl Lanes for F64s {
     #[inline(always)]
     fn to_lanes(self) -> [f64; LANES] {
         self.to_array()
+    }
+    #[inline(always)]
+    fn store(self, out: &mut [f64; LANES]) {
+        *out = self.to_array();
     }
     #[inline(always)]
     fn dot(self, o: Self) -> F64s {
@@ -549,6 +598,13 @@ macro_rules! lane_vector {
                 // glam's vectors are `repr(C)` rows of f64.
                 let base = col.as_ptr().cast::<f64>();
                 $t { $($c: F64s::gather_strided::<$n>(base, col.len(), at, $k)),+ }
+            }
+            #[inline(always)]
+            fn store(self, out: &mut [$scalar; LANES]) {
+                // glam's vectors are `repr(C)` rows of f64: eight rows are $n * 8 f64.
+                let rows = out.as_mut_ptr().cast::<[f64; $n * LANES]>();
+                // SAFETY: the cast above.
+                F64s::rows::<$n, { $n * LANES }>([$(self.$c),+], unsafe { &mut *rows });
             }
             #[inline(always)]
             fn to_lanes(self) -> [$scalar; LANES] {
@@ -658,6 +714,12 @@ mod tests {
             assert_eq!(a2.dot(b2).to_array()[l].to_bits(), x.dot(y).to_bits());
             assert_eq!(a2.cross(b2).to_array()[l].to_bits(), (x.x * y.y - x.y * y.x).to_bits());
         }
+        let mut rows = [DVec3::ZERO; LANES];
+        b.store(&mut rows);
+        assert_eq!(rows, std::array::from_fn(|l| sample(l + 11) * 1e5));
+        let mut rows2 = [DVec2::ZERO; LANES];
+        a2.store(&mut rows2);
+        assert_eq!(rows2, std::array::from_fn(|l| sample(l).truncate()));
         let mut c = a;
         c.set_component(2, t.splat(4.0));
         assert_eq!(c.component(2).to_array(), [4.0; LANES]);

@@ -113,6 +113,19 @@ impl Periodic {
         d
     }
 
+    /// The lower and upper bounds of the box per axis (-inf and +inf along non-periodic
+    /// axes).
+    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        let hi = |k: usize| {
+            if self.length[k].is_finite() {
+                self.lo[k] + self.length[k]
+            } else {
+                f64::INFINITY
+            }
+        };
+        (self.lo, std::array::from_fn(hi))
+    }
+
     /// [`Periodic::minimum_image`] in every lane, with the same comparisons and arithmetic.
     #[inline(always)]
     pub fn minimum_image_lanes<L: Lanes>(&self, t: Simd, mut d: L) -> L {

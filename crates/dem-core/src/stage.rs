@@ -61,6 +61,9 @@ pub struct StageContext<'a, D: Dim> {
     /// the sum, over the position updates since, of the largest move in each. Infinite when
     /// unknown. A stage may skip checking its search structures while the bound stays small.
     pub moved: f64,
+    /// The lane token when stages may use vector instructions
+    /// ([`crate::WorldConfig::vector_lanes`] and a CPU that has them).
+    pub lanes: Option<crate::lanes::Simd>,
 }
 
 /// The energy account of a stage (J; 2D: per unit thickness).

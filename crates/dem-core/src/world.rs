@@ -6,6 +6,7 @@ use crate::energy::{EnergyLedger, EnergyReport, StepSums};
 use crate::error::{finite, finite_vector, non_negative, positive, InputError, StepError};
 use crate::grid::CellGrid;
 use crate::integrator::{integrate, verlet_drift, Integrator, Pass, PassColumns, PassParams};
+use crate::lanes::Simd;
 use crate::particles::{Fixity, ParticleDesc, Particles};
 use crate::periodic::Periodic;
 use crate::stage::{ForceBuffers, ForceStage, StageContext, StageEnergy};
@@ -45,6 +46,19 @@ pub struct WorldConfig<D: Dim> {
     /// Largest overlap allowed between particles when they are created, as a fraction of the
     /// smaller radius, in [0, 1].
     pub max_initial_overlap: f64,
+    /// Use the CPU's vector instructions (AVX-512, see [`crate::lanes`]) for the integration
+    /// pass and for stages that have a lane form (dem-contact's pair kernel) when it has them
+    /// (default true). Results are the same bits either way, so this is a choice of how to
+    /// run, as the thread count is, and restart files do not keep it; off is for checking
+    /// the sameness.
+    #[cfg_attr(feature = "serde", serde(skip, default = "lanes_by_default"))]
+    pub vector_lanes: bool,
+}
+
+/// [`WorldConfig::vector_lanes`]'s default, for a configuration read from a restart file.
+#[cfg(feature = "serde")]
+fn lanes_by_default() -> bool {
+    true
 }
 
 impl<D: Dim> Default for WorldConfig<D> {
@@ -61,6 +75,7 @@ impl<D: Dim> Default for WorldConfig<D> {
             track_energy: true,
             energy_tolerance: 1.0,
             max_initial_overlap: 0.01,
+            vector_lanes: true,
         }
     }
 }
@@ -565,6 +580,7 @@ impl<D: Dim> World<D> {
             rotation: self.config.rotation,
             track_energy: self.config.track_energy,
             moved: self.moved,
+            lanes: self.lanes(),
         };
         let r = stages.accumulate(&ctx, &mut self.forces);
         self.moved = 0.0;
@@ -582,6 +598,16 @@ impl<D: Dim> World<D> {
             pass,
             step: self.step,
             first: self.step == 0,
+            lanes: self.lanes(),
+        }
+    }
+
+    /// The lane token when the configuration asks for lanes and the CPU has them.
+    fn lanes(&self) -> Option<Simd> {
+        if self.config.vector_lanes {
+            Simd::detect()
+        } else {
+            None
         }
     }
 

@@ -165,6 +165,32 @@ struct PairGeometry<D: Dim> {
     smaller: F64s,
 }
 
+/// The force and moment sums of one block particle (by its index in the block), held while
+/// its pairs are added.
+struct Held<D: Dim>(usize, D::Vector, D::Angular);
+
+impl<D: Dim> Held<D> {
+    /// The sums of particle `l` as they stand.
+    #[inline(always)]
+    fn load<S>(c: &BlockColumns<'_, D, S>, l: usize) -> Self {
+        Held(
+            l,
+            c.out_force[l],
+            c.out_moment.get(l).copied().unwrap_or(D::Angular::ZERO),
+        )
+    }
+    /// Writes the sums back (nothing when none is held).
+    #[inline(always)]
+    fn flush<S>(&self, c: &mut BlockColumns<'_, D, S>) {
+        if let Some(f) = c.out_force.get_mut(self.0) {
+            *f = self.1;
+            if let Some(m) = c.out_moment.get_mut(self.0) {
+                *m = self.2;
+            }
+        }
+    }
+}
+
 /// One block's share of the columns.
 struct BlockColumns<'t, D: Dim, S> {
     /// Index of the block's first particle.
@@ -357,12 +383,17 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     fn block_lanes<const PERIODIC: bool, const TRACK: bool>(
         &self,
         t: Simd,
-        c: BlockColumns<'_, D, L::State>,
+        mut c: BlockColumns<'_, D, L::State>,
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
         let end = c.first + c.out_force.len();
         let mat = self.particles.material();
         let mut crossing = 0;
+        // The sums of the current first particle, held in registers over its run of pairs:
+        // pairs come sorted by first particle, and a pair's second particle comes after its
+        // first, so no other pair adds to the held particle while it is held. The sums are
+        // taken in the same order as in memory, so with the same bits.
+        let mut held = Held::<D>(usize::MAX, D::Vector::ZERO, D::Angular::ZERO);
         for (index, batch) in c.pairs.chunks(LANES).enumerate() {
             let start = index * LANES;
             let len = batch.len();
@@ -437,10 +468,12 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 }
                 if touches {
                     let (f, li) = (force[l], i - c.first);
-                    c.out_force[li] -= f;
-                    if self.rotation {
-                        c.out_moment[li] -= on_i[l];
+                    if li != held.0 {
+                        held.flush(&mut c);
+                        held = Held::load(&c, li);
                     }
+                    held.1 -= f;
+                    held.2 -= on_i[l];
                     if j < end {
                         c.out_force[j - c.first] += f;
                         if self.rotation {
@@ -455,6 +488,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 }
             }
         }
+        held.flush(&mut c);
         Ok(energy)
     }
 

@@ -1,5 +1,6 @@
 //! The particle-pair force kernel: overlap test, the law, and what each touching pair puts on
-//! its two particles, on one thread or on many with the same bits.
+//! its two particles, on one thread or on many, in vector lanes or pair by pair, with the same
+//! bits.
 //!
 //! The particles are cut into blocks of consecutive indices; how many depends on the number of
 //! particles only ([`Blocks::count_for`]), never on the number of threads. Pairs are sorted by
@@ -16,6 +17,11 @@
 //! thread count: results are bit-identical on 1, 2 or more threads. Energy sums are per block,
 //! added in block order. With particles in spatial order (as a lattice, or after sorting by
 //! cell) few pairs cross.
+//!
+//! In phase 1, with a lane token ([`dem_core::lanes`], AVX-512), the geometry and the law of
+//! eight consecutive pairs are computed together ([`ContactLaw::force_lanes`]), then the
+//! results are stored and added pair by pair in order as above; lane arithmetic is the scalar
+//! arithmetic, so the two ways give the same bits (`tests/parallel.rs` compares them).
 
 use crate::law::{ContactInput, ContactLanes, ContactLaw, ContactOutput};
 use crate::pairs::PairTable;

@@ -50,12 +50,17 @@
 //! of the integrator and of the contact kernel; stages a scene does not hold (walls, bonds)
 //! cost nothing because the stage set is a generic tuple resolved at build time.
 //!
-//! ## Threads
+//! ## Threads and vector lanes
 //!
 //! With the `parallel` feature the integration pass runs in chunks of particles on rayon's
 //! threads (as does dem-contact's kernel). Every sum over particles (the ledger's) is taken
 //! per chunk of fixed size and the chunks are added in order, so results do not depend on
 //! the number of threads, bit for bit. Without the feature the same chunks run in turn.
+//!
+//! Where the CPU has AVX-512, the integration pass (its plain leapfrog path) and dem-contact's
+//! pair kernel work on eight particles or pairs per instruction ([`lanes`]); every lane is
+//! computed with the scalar operations in the scalar order, so the results are the same bits
+//! as one by one. [`WorldConfig::vector_lanes`] turns the lanes off, to check that.
 
 pub mod analytic;
 mod dim;

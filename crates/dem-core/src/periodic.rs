@@ -131,6 +131,10 @@ impl Periodic {
     pub fn minimum_image_lanes<L: Lanes>(&self, t: Simd, mut d: L) -> L {
         for k in 0..L::Scalar::N {
             let (c, length) = (d.component(k), self.length[k]);
+            if length == f64::INFINITY {
+                // Not periodic: the scalar comparisons are false, the component stays.
+                continue;
+            }
             let half = t.splat(0.5 * length);
             let length = t.splat(length);
             let image = c.gt(half).select(c - length, c.lt(-half).select(c + length, c));
@@ -209,5 +213,16 @@ mod tests {
             moved += usize::from(lanes[l] != d[l]);
         }
         assert!(moved >= 3, "the sample must cross half a period: {moved}");
+    }
+
+    #[test]
+    fn bad_axes_are_refused() {
+        assert!(Periodic::NONE.with_axis(3, 0.0, 1.0).is_err());
+        assert!(Periodic::NONE.with_axis(0, 0.0, 0.0).is_err());
+        assert!(Periodic::NONE.with_axis(0, 0.0, f64::INFINITY).is_err());
+        assert!(Periodic::NONE.with_axis(0, f64::NAN, 1.0).is_err());
+        let p = Periodic::NONE.with_axis(2, 0.0, 1.0).unwrap();
+        assert!(p.validate(2).is_err());
+        assert!(p.validate(3).is_ok());
     }
 }

@@ -128,7 +128,7 @@ impl<D: Dim> ContactLaw<D> for LinearLaw {
         }
     }
 
-    /// The same steps as `force` ([`linear_lanes`]).
+    /// The same steps as `force`, in lanes (the branches become selections).
     #[inline(always)]
     fn force_lanes(
         &self,

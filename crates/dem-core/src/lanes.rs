@@ -608,8 +608,9 @@ macro_rules! lane_vector {
             }
             #[inline(always)]
             fn to_lanes(self) -> [$scalar; LANES] {
-                let ($($c),+) = ($(self.$c.to_array()),+);
-                std::array::from_fn(|l| <$scalar>::new($($c[l]),+))
+                let mut rows = [<$scalar>::ZERO; LANES];
+                self.store(&mut rows);
+                rows
             }
             #[inline(always)]
             fn dot(self, o: Self) -> F64s {

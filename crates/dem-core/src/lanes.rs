@@ -81,19 +81,15 @@ impl Simd {
     /// When an index is `len` or more, or `len` is too long for 32-bit element offsets.
     #[inline(always)]
     pub fn indices(self, at: [u32; LANES], len: usize) -> Indices {
-        assert!(
-            len <= (i32::MAX / 3) as usize,
-            "a column of {len} is too long for lane gathers"
-        );
+        check_gather_length(len);
         assert!(
             at.iter().all(|&i| (i as usize) < len),
             "lane indices {at:?} outside a column of {len}"
         );
         #[cfg(target_arch = "x86_64")]
         // SAFETY: AVX-512F (the token); the load reads the 8 values of `at`.
-        return Indices(unsafe { _mm256_loadu_si256(at.as_ptr().cast()) });
-        #[cfg(not(target_arch = "x86_64"))]
-        Indices(at)
+        let at = unsafe { _mm256_loadu_si256(at.as_ptr().cast()) };
+        Indices { at, below: len }
     }
 
     /// The first and the second indices of eight pairs, checked as [`Simd::indices`] checks
@@ -105,10 +101,7 @@ impl Simd {
     pub fn pair_indices(self, pairs: &[(u32, u32); LANES], len: usize) -> (Indices, Indices) {
         #[cfg(target_arch = "x86_64")]
         if std::mem::offset_of!((u32, u32), 0) == 0 && std::mem::offset_of!((u32, u32), 1) == 4 {
-            assert!(
-                len <= (i32::MAX / 3) as usize,
-                "a column of {len} is too long for lane gathers"
-            );
+            check_gather_length(len);
             // SAFETY: AVX-512F and VL (the token); the load reads the 64 bytes of `pairs`,
             // whose pair l is word 2l (first) and word 2l + 1 (second).
             unsafe {
@@ -118,7 +111,8 @@ impl Simd {
                 let bound = _mm256_set1_epi32(len as i32);
                 let outside = _mm256_cmpge_epu32_mask(first, bound) | _mm256_cmpge_epu32_mask(second, bound);
                 assert!(outside == 0, "lane pairs {pairs:?} outside a column of {len}");
-                return (Indices(first), Indices(second));
+                let checked = |at| Indices { at, below: len };
+                return (checked(first), checked(second));
             }
         }
         (
@@ -126,6 +120,15 @@ impl Simd {
             self.indices(pairs.map(|p| p.1), len),
         )
     }
+}
+
+/// Refuses a column too long for gathers: element offsets (up to three per row) are i32.
+#[inline(always)]
+fn check_gather_length(len: usize) {
+    assert!(
+        len <= (i32::MAX / 3) as usize,
+        "a column of {len} is too long for lane gathers"
+    );
 }
 
 /// One f64 per lane.
@@ -139,12 +142,16 @@ pub struct F64s(
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
 pub struct Mask(u8);
 
-/// Checked indices of [`LANES`] entries of a column (see [`Simd::indices`]).
+/// Indices of [`LANES`] entries, checked to lie below a length (see [`Simd::indices`]); a
+/// gather with them reads a column at least that long.
 #[derive(Copy, Clone, Debug)]
-pub struct Indices(
-    #[cfg(target_arch = "x86_64")] __m256i,
-    #[cfg(not(target_arch = "x86_64"))] [u32; LANES],
-);
+pub struct Indices {
+    #[cfg(target_arch = "x86_64")]
+    at: __m256i,
+    #[cfg(not(target_arch = "x86_64"))]
+    at: [u32; LANES],
+    below: usize,
+}
 
 impl fmt::Debug for F64s {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
@@ -171,6 +178,20 @@ macro_rules! compare {
         return Mask(unsafe { _mm512_cmp_pd_mask::<$predicate>($a.0, $b.0) });
         #[cfg(not(target_arch = "x86_64"))]
         Mask((0..LANES).fold(0, |m, l| m | (u8::from($a.0[l] $op $b.0[l]) << l)))
+    }};
+}
+
+/// The larger (`>`) or smaller (`<`) of two lane values, the first where the second is NaN:
+/// the instruction keeps the second operand where either is NaN or both are zeros, and the
+/// selection restores the first where only the second is NaN.
+macro_rules! extreme {
+    ($a:expr, $b:expr, $intrinsic:ident, $op:tt) => {{
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as in `binary!`.
+        let picked = F64s(unsafe { $intrinsic($a.0, $b.0) });
+        #[cfg(not(target_arch = "x86_64"))]
+        let picked = F64s(std::array::from_fn(|l| if $a.0[l] $op $b.0[l] { $a.0[l] } else { $b.0[l] }));
+        $b.is_nan().select($a, picked)
     }};
 }
 
@@ -201,34 +222,12 @@ impl F64s {
     /// `f64::max`. Of two zeros of opposite sign it keeps `o`.
     #[inline(always)]
     pub fn max(self, o: Self) -> Self {
-        let larger = {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: as in `binary!`.
-            {
-                F64s(unsafe { _mm512_max_pd(self.0, o.0) })
-            }
-            #[cfg(not(target_arch = "x86_64"))]
-            F64s(std::array::from_fn(
-                |l| if self.0[l] > o.0[l] { self.0[l] } else { o.0[l] },
-            ))
-        };
-        o.is_nan().select(self, larger)
+        extreme!(self, o, _mm512_max_pd, >)
     }
     /// Element-wise minimum, with [`F64s::max`]'s rules for NaN and zeros.
     #[inline(always)]
     pub fn min(self, o: Self) -> Self {
-        let smaller = {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: as in `binary!`.
-            {
-                F64s(unsafe { _mm512_min_pd(self.0, o.0) })
-            }
-            #[cfg(not(target_arch = "x86_64"))]
-            F64s(std::array::from_fn(
-                |l| if self.0[l] < o.0[l] { self.0[l] } else { o.0[l] },
-            ))
-        };
-        o.is_nan().select(self, smaller)
+        extreme!(self, o, _mm512_min_pd, <)
     }
     /// Lanes holding a NaN.
     #[inline(always)]
@@ -337,27 +336,34 @@ impl F64s {
     pub fn gather(col: &[f64], at: Indices) -> Self {
         Self::gather_strided::<1>(col.as_ptr(), col.len(), at, 0)
     }
-    /// Element `stride * at[l] + offset` of the `len` f64 from `base`, in lane `l`.
+    /// Element `stride * at[l] + offset` of the column of `rows` rows of `STRIDE` f64 at
+    /// `base`, in lane `l`.
+    ///
+    /// # Panics
+    /// When the column is shorter than the length the indices were checked against.
     #[inline(always)]
-    fn gather_strided<const STRIDE: u32>(base: *const f64, len: usize, at: Indices, offset: u32) -> Self {
-        assert!(offset < STRIDE && len <= (i32::MAX / 3) as usize);
+    fn gather_strided<const STRIDE: u32>(base: *const f64, rows: usize, at: Indices, offset: u32) -> Self {
+        assert!(offset < STRIDE);
+        assert!(
+            rows >= at.below,
+            "a gather from {rows} rows with indices below {}",
+            at.below
+        );
         #[cfg(target_arch = "x86_64")]
-        {
-            let _ = len;
-            // SAFETY: AVX-512F (a lane value's token made `at`). `Indices` are below the
-            // entry count, so every element read lies inside the `len * STRIDE` f64 at
-            // `base`, and the offsets fit in i32.
-            unsafe {
-                let at = _mm256_mullo_epi32(at.0, _mm256_set1_epi32(STRIDE as i32));
-                let at = _mm256_add_epi32(at, _mm256_set1_epi32(offset as i32));
-                F64s(_mm512_i32gather_pd::<8>(at, base))
-            }
+        // SAFETY: AVX-512F (a lane value's token made `at`). Every index is below
+        // `at.below <= rows`, so each element read lies inside the `rows * STRIDE` f64 at
+        // `base`, and `STRIDE * index + offset < 3 at.below` fits in i32 (checked when `at`
+        // was made).
+        unsafe {
+            let at = _mm256_mullo_epi32(at.at, _mm256_set1_epi32(STRIDE as i32));
+            let at = _mm256_add_epi32(at, _mm256_set1_epi32(offset as i32));
+            F64s(_mm512_i32gather_pd::<8>(at, base))
         }
         #[cfg(not(target_arch = "x86_64"))]
         {
             // SAFETY: as above, without the vector instructions.
-            let col = unsafe { std::slice::from_raw_parts(base, len * STRIDE as usize) };
-            F64s(std::array::from_fn(|l| col[(at.0[l] * STRIDE + offset) as usize]))
+            let col = unsafe { std::slice::from_raw_parts(base, rows * STRIDE as usize) };
+            F64s(std::array::from_fn(|l| col[(at.at[l] * STRIDE + offset) as usize]))
         }
     }
 }
@@ -468,10 +474,15 @@ pub trait Lanes:
     fn from_lanes(t: Simd, v: &[Self::Scalar; LANES]) -> Self;
     /// `col[at[l]]` in lane `l`.
     fn gather(col: &[Self::Scalar], at: Indices) -> Self;
-    /// The lanes, one scalar each.
-    fn to_lanes(self) -> [Self::Scalar; LANES];
     /// Writes lane `l` to `out[l]`.
     fn store(self, out: &mut [Self::Scalar; LANES]);
+    /// The lanes, one scalar each.
+    #[inline(always)]
+    fn to_lanes(self) -> [Self::Scalar; LANES] {
+        let mut out = [Self::Scalar::ZERO; LANES];
+        self.store(&mut out);
+        out
+    }
     /// Scalar product per lane, summed over components in order as [`Vector::dot`] does.
     fn dot(self, o: Self) -> F64s;
     /// `yes` in the lanes set in `m`, `no` in the others.
@@ -501,10 +512,6 @@ impl Lanes for F64s {
     #[inline(always)]
     fn gather(col: &[f64], at: Indices) -> Self {
         F64s::gather(col, at)
-    }
-    #[inline(always)]
-    fn to_lanes(self) -> [f64; LANES] {
-        self.to_array()
     }
     #[inline(always)]
     fn store(self, out: &mut [f64; LANES]) {
@@ -605,12 +612,6 @@ macro_rules! lane_vector {
                 let rows = out.as_mut_ptr().cast::<[f64; $n * LANES]>();
                 // SAFETY: the cast above.
                 F64s::rows::<$n, { $n * LANES }>([$(self.$c),+], unsafe { &mut *rows });
-            }
-            #[inline(always)]
-            fn to_lanes(self) -> [$scalar; LANES] {
-                let mut rows = [<$scalar>::ZERO; LANES];
-                self.store(&mut rows);
-                rows
             }
             #[inline(always)]
             fn dot(self, o: Self) -> F64s {
@@ -757,5 +758,15 @@ mod tests {
             panic!("outside a column of 4 (no AVX-512 here; the check is the same)");
         };
         let _ = t.indices([0, 1, 2, 3, 4, 0, 0, 0], 4);
+    }
+
+    #[test]
+    #[should_panic(expected = "a gather from 3 rows with indices below 5")]
+    fn indices_gather_only_from_columns_as_long_as_checked() {
+        let Some(t) = Simd::detect() else {
+            panic!("a gather from 3 rows with indices below 5 (no AVX-512 here)");
+        };
+        let at = t.indices([0, 1, 2, 0, 1, 2, 0, 1], 5);
+        let _ = V3s::gather(&[DVec3::ONE; 3], at);
     }
 }

@@ -171,27 +171,74 @@ struct PairGeometry<D: Dim> {
     smaller: F64s,
 }
 
-/// The force and moment sums of one block particle (by its index in the block), held while
-/// its pairs are added.
-struct Held<D: Dim>(usize, D::Vector, D::Angular);
+/// Adds the touching pairs of one block onto its particles, pair by pair in pair order: onto
+/// the first particle always, onto the second when it lies in the block, else its moment
+/// set aside for phase 2.
+///
+/// The first particle's sums are held in registers over its run of pairs: pairs come sorted
+/// by first particle, and a pair's second particle comes after its first, so no other pair
+/// adds to the held particle meanwhile. The sums are taken in the same order as in memory,
+/// so with the same bits.
+struct BlockSums<D: Dim> {
+    /// The held particle (index in the block; none at first) and its force and moment.
+    held: (usize, D::Vector, D::Angular),
+    /// One past the block's last particle.
+    end: usize,
+    /// Crossing pairs seen so far.
+    crossing: usize,
+}
 
-impl<D: Dim> Held<D> {
-    /// The sums of particle `l` as they stand.
+impl<D: Dim> BlockSums<D> {
     #[inline(always)]
-    fn load<S>(c: &BlockColumns<'_, D, S>, l: usize) -> Self {
-        Held(
-            l,
-            c.out_force[l],
-            c.out_moment.get(l).copied().unwrap_or(D::Angular::ZERO),
-        )
+    fn new<S>(c: &BlockColumns<'_, D, S>) -> Self {
+        BlockSums {
+            held: (usize::MAX, D::Vector::ZERO, D::Angular::ZERO),
+            end: c.first + c.out_force.len(),
+            crossing: 0,
+        }
     }
-    /// Writes the sums back (nothing when none is held).
+
+    /// Pair `(i, j)`, the next in pair order; when it touches, `(f, on_i, on_j)` are its
+    /// force on `j` and its moments on `i` and `j`.
+    #[inline(always)]
+    fn pair<S>(
+        &mut self,
+        c: &mut BlockColumns<'_, D, S>,
+        rotation: bool,
+        (i, j): (usize, usize),
+        touches: bool,
+        (f, on_i, on_j): (D::Vector, D::Angular, D::Angular),
+    ) {
+        if touches {
+            let li = i - c.first;
+            if li != self.held.0 {
+                self.flush(c);
+                let m = c.out_moment.get(li).copied().unwrap_or(D::Angular::ZERO);
+                self.held = (li, c.out_force[li], m);
+            }
+            self.held.1 -= f;
+            self.held.2 -= on_i;
+            if j < self.end {
+                c.out_force[j - c.first] += f;
+                if rotation {
+                    c.out_moment[j - c.first] += on_j;
+                }
+            } else if rotation {
+                c.deferred[self.crossing] = on_j;
+            }
+        }
+        if j >= self.end {
+            self.crossing += 1;
+        }
+    }
+
+    /// Writes the held sums back (nothing when none is held).
     #[inline(always)]
     fn flush<S>(&self, c: &mut BlockColumns<'_, D, S>) {
-        if let Some(f) = c.out_force.get_mut(self.0) {
-            *f = self.1;
-            if let Some(m) = c.out_moment.get_mut(self.0) {
-                *m = self.2;
+        if let Some(f) = c.out_force.get_mut(self.held.0) {
+            *f = self.held.1;
+            if let Some(m) = c.out_moment.get_mut(self.held.0) {
+                *m = self.held.2;
             }
         }
     }
@@ -242,11 +289,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let reach = r[i] + r[j];
         let dist2 = d.norm_squared();
         if dist2 >= reach * reach {
-            if *touching {
-                *touching = false;
-                *state = L::State::default();
-                *force = D::Vector::ZERO;
-            }
+            separate(state, touching, force);
             return Ok(None);
         }
         let (v, w, m) = (p.velocity(), p.angular_velocity(), p.mass());
@@ -302,11 +345,10 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     /// own particles.
     fn block_scalar<const PERIODIC: bool, const TRACK: bool>(
         &self,
-        c: BlockColumns<'_, D, L::State>,
+        mut c: BlockColumns<'_, D, L::State>,
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
-        let end = c.first + c.out_force.len();
-        let mut crossing = 0;
+        let mut sums = BlockSums::new(&c);
         for k in 0..c.pairs.len() {
             let (i, j) = c.pairs[k];
             let touch = self.contact::<PERIODIC, TRACK>(
@@ -316,26 +358,11 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 &mut c.force[k],
                 &mut energy,
             )?;
-            let (li, j) = (i as usize - c.first, j as usize);
-            if let Some((mi, mj)) = touch {
-                let f = c.force[k];
-                c.out_force[li] -= f;
-                if self.rotation {
-                    c.out_moment[li] -= mi;
-                }
-                if j < end {
-                    c.out_force[j - c.first] += f;
-                    if self.rotation {
-                        c.out_moment[j - c.first] += mj;
-                    }
-                } else if self.rotation {
-                    c.deferred[crossing] = mj;
-                }
-            }
-            if j >= end {
-                crossing += 1;
-            }
+            let (mi, mj) = touch.unwrap_or((D::Angular::ZERO, D::Angular::ZERO));
+            let loads = (c.force[k], mi, mj);
+            sums.pair(&mut c, self.rotation, (i as usize, j as usize), touch.is_some(), loads);
         }
+        sums.flush(&mut c);
         Ok(energy)
     }
 
@@ -392,14 +419,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         mut c: BlockColumns<'_, D, L::State>,
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
-        let end = c.first + c.out_force.len();
         let mat = self.particles.material();
-        let mut crossing = 0;
-        // The sums of the current first particle, held in registers over its run of pairs:
-        // pairs come sorted by first particle, and a pair's second particle comes after its
-        // first, so no other pair adds to the held particle while it is held. The sums are
-        // taken in the same order as in memory, so with the same bits.
-        let mut held = Held::<D>(usize::MAX, D::Vector::ZERO, D::Angular::ZERO);
+        let mut sums = BlockSums::new(&c);
         for (index, batch) in c.pairs.chunks(LANES).enumerate() {
             let start = index * LANES;
             let len = batch.len();
@@ -436,65 +457,31 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 c.state[start..start + LANES].copy_from_slice(&state);
                 c.touching[start..start + LANES].fill(true);
                 c.force[start..start + LANES].copy_from_slice(&force);
-                if TRACK {
-                    for l in 0..LANES {
-                        energy.strain += strain[l];
-                        energy.friction += friction[l];
-                        energy.viscous += viscous[l];
-                    }
-                }
             }
             for (l, &(i, j)) in batch.iter().enumerate() {
                 let (k, i, j) = (start + l, i as usize, j as usize);
                 let touches = whole || g.touch.test(l);
-                if !whole {
-                    if !touches {
-                        if c.touching[k] {
-                            c.touching[k] = false;
-                            c.state[k] = L::State::default();
-                            c.force[k] = D::Vector::ZERO;
-                        }
-                    } else {
-                        if too_deep.test(l) {
-                            let input = g.input.inputs()[l];
-                            let approach = -input.relative_velocity.dot(input.normal);
-                            let (overlap, smaller) = (input.overlap, g.smaller.to_array()[l]);
-                            let (s, dt) = (self.settings, self.dt);
-                            return Err(overlap_error(s, self.step, (i, j), overlap, smaller, approach, dt));
-                        }
-                        c.state[k] = state[l];
-                        c.touching[k] = true;
-                        c.force[k] = force[l];
-                        if TRACK {
-                            energy.strain += strain[l];
-                            energy.friction += friction[l];
-                            energy.viscous += viscous[l];
-                        }
+                if !touches {
+                    separate(&mut c.state[k], &mut c.touching[k], &mut c.force[k]);
+                } else if !whole {
+                    if too_deep.test(l) {
+                        let input = g.input.inputs()[l];
+                        let approach = -input.relative_velocity.dot(input.normal);
+                        let (overlap, smaller) = (input.overlap, g.smaller.to_array()[l]);
+                        let (s, dt) = (self.settings, self.dt);
+                        return Err(overlap_error(s, self.step, (i, j), overlap, smaller, approach, dt));
                     }
+                    c.state[k] = state[l];
+                    c.touching[k] = true;
+                    c.force[k] = force[l];
                 }
-                if touches {
-                    let (f, li) = (force[l], i - c.first);
-                    if li != held.0 {
-                        held.flush(&mut c);
-                        held = Held::load(&c, li);
-                    }
-                    held.1 -= f;
-                    held.2 -= on_i[l];
-                    if j < end {
-                        c.out_force[j - c.first] += f;
-                        if self.rotation {
-                            c.out_moment[j - c.first] += on_j[l];
-                        }
-                    } else if self.rotation {
-                        c.deferred[crossing] = on_j[l];
-                    }
+                if TRACK && touches {
+                    book_terms(&mut energy, strain[l], friction[l], viscous[l]);
                 }
-                if j >= end {
-                    crossing += 1;
-                }
+                sums.pair(&mut c, self.rotation, (i, j), touches, (force[l], on_i[l], on_j[l]));
             }
         }
-        held.flush(&mut c);
+        sums.flush(&mut c);
         Ok(energy)
     }
 
@@ -655,17 +642,36 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
 /// Adds a block's stored energy and losses to the stage's account.
 #[inline]
 fn add_energy(energy: &mut StageEnergy, part: &StageEnergy) {
-    energy.strain += part.strain;
-    energy.friction += part.friction;
-    energy.viscous += part.viscous;
+    book_terms(energy, part.strain, part.friction, part.viscous);
 }
 
 /// Adds one contact's stored energy and losses to an account.
 #[inline]
 pub(crate) fn book<D: Dim>(energy: &mut StageEnergy, out: &ContactOutput<D>) {
-    energy.strain += out.strain_energy;
-    energy.friction += out.friction_dissipated;
-    energy.viscous += out.viscous_dissipated;
+    book_terms(
+        energy,
+        out.strain_energy,
+        out.friction_dissipated,
+        out.viscous_dissipated,
+    );
+}
+
+/// Adds a stored energy, a slip loss and a dashpot loss to an account.
+#[inline(always)]
+fn book_terms(energy: &mut StageEnergy, strain: f64, friction: f64, viscous: f64) {
+    energy.strain += strain;
+    energy.friction += friction;
+    energy.viscous += viscous;
+}
+
+/// A pair that has come apart: no longer touching, a new contact's state, no force.
+#[inline(always)]
+fn separate<S: Default, V: Vector>(state: &mut S, touching: &mut bool, force: &mut V) {
+    if *touching {
+        *touching = false;
+        *state = S::default();
+        *force = V::ZERO;
+    }
 }
 
 /// The error for an overlap beyond the allowed fraction of `radius`, with a time step that

@@ -25,7 +25,7 @@
 use crate::dim::{AngularLanes, Dim, Vector, VectorLanes};
 use crate::energy::StepSums;
 use crate::error::StepError;
-use crate::lanes::{Lanes, Simd, LANES};
+use crate::lanes::{F64s, Lanes, Mask, Simd, LANES};
 use crate::particles::Fixity;
 use crate::periodic::Periodic;
 
@@ -149,6 +149,26 @@ const CHUNK: usize = 2048;
 impl<'a, D: Dim> PassColumns<'a, D> {
     fn len(&self) -> usize {
         self.position.len()
+    }
+
+    /// The same columns, borrowed for a shorter time.
+    fn reborrow(&mut self) -> PassColumns<'_, D> {
+        PassColumns {
+            position: self.position,
+            velocity: self.velocity,
+            rotation: self.rotation,
+            angular_velocity: self.angular_velocity,
+            mass: self.mass,
+            inertia: self.inertia,
+            fixity: self.fixity,
+            force: self.force,
+            moment: self.moment,
+            applied_force: self.applied_force,
+            applied_moment: self.applied_moment,
+            previous: self.previous,
+            accel: self.accel,
+            angular_accel: self.angular_accel,
+        }
     }
 
     /// The first `mid` particles and the rest; empty columns stay empty on both sides.
@@ -289,8 +309,8 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
     if fast && !(prm.rotation && has_applied_moment) && c.fixity.iter().all(|f| f.is_free()) {
         if let Some(t) = prm.lanes {
             start = n / LANES * LANES;
-            let cols = LeapfrogColumns::of(&mut c, start);
-            let g = leapfrog_lanes(t, cols, prm, kick);
+            let (head, _) = c.reborrow().split_at(start);
+            let g = leapfrog_lanes(t, head, prm, kick);
             sums.max_move2 = g.max_move2;
             guard = g.guard;
             angular_guard = g.angular_guard;
@@ -423,42 +443,6 @@ fn integrate_chunk<D: Dim, const TRACK: bool>(
     Ok(sums)
 }
 
-/// The columns of the first particles of a chunk that the plain leapfrog reads and writes.
-struct LeapfrogColumns<'c, D: Dim> {
-    position: &'c mut [D::Vector],
-    velocity: &'c mut [D::Vector],
-    rotation: &'c mut [D::Rotation],
-    angular_velocity: &'c mut [D::Angular],
-    mass: &'c [f64],
-    inertia: &'c [f64],
-    force: &'c [D::Vector],
-    moment: &'c [D::Angular],
-}
-
-impl<'c, D: Dim> LeapfrogColumns<'c, D> {
-    /// The first `n` particles of `c` (a multiple of [`LANES`]); the angular columns are
-    /// empty in a scene without rotation, and the orientations when they are not tracked.
-    fn of(c: &'c mut PassColumns<'_, D>, n: usize) -> Self {
-        let head = |len: usize| n.min(len);
-        let (nr, nw, ni, nm) = (
-            head(c.rotation.len()),
-            head(c.angular_velocity.len()),
-            head(c.inertia.len()),
-            head(c.moment.len()),
-        );
-        LeapfrogColumns {
-            position: &mut c.position[..n],
-            velocity: &mut c.velocity[..n],
-            rotation: &mut c.rotation[..nr],
-            angular_velocity: &mut c.angular_velocity[..nw],
-            mass: &c.mass[..n],
-            inertia: &c.inertia[..ni],
-            force: &c.force[..n],
-            moment: &c.moment[..nm],
-        }
-    }
-}
-
 /// What the lanes' pass reports: the largest squared move and the finiteness guards.
 struct LaneGuards<D: Dim> {
     max_move2: f64,
@@ -471,12 +455,12 @@ struct LaneGuards<D: Dim> {
 /// a = F / m + g, v += kick a, x += dt v (and the same for spins and moments), with the
 /// arithmetic of [`integrate_chunk`]'s one-by-one path, so the same bits. Positions that leave
 /// a periodic box are wrapped one by one, as there.
-fn leapfrog_lanes<D: Dim>(t: Simd, c: LeapfrogColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
+fn leapfrog_lanes<D: Dim>(t: Simd, c: PassColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
     #[cfg(target_arch = "x86_64")]
     {
         /// Compiled for AVX-512.
         #[target_feature(enable = "avx512f,avx512vl")]
-        fn wide<D: Dim>(t: Simd, c: LeapfrogColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
+        fn wide<D: Dim>(t: Simd, c: PassColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
             leapfrog_lanes_body(t, c, prm, kick)
         }
         // SAFETY: the token exists only when the CPU has AVX-512F and VL.
@@ -487,7 +471,7 @@ fn leapfrog_lanes<D: Dim>(t: Simd, c: LeapfrogColumns<'_, D>, prm: &PassParams<D
 }
 
 #[inline(always)]
-fn leapfrog_lanes_body<D: Dim>(t: Simd, c: LeapfrogColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
+fn leapfrog_lanes_body<D: Dim>(t: Simd, c: PassColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
     type V<D> = VectorLanes<D>;
     type W<D> = AngularLanes<D>;
     let (dt, one) = (t.splat(prm.dt), t.splat(1.0));
@@ -499,56 +483,43 @@ fn leapfrog_lanes_body<D: Dim>(t: Simd, c: LeapfrogColumns<'_, D>, prm: &PassPar
     let (lo, hi) = prm.periodic.bounds();
     let n = c.position.len();
     for at in (0..n).step_by(LANES) {
-        let group = at..at + LANES;
-        let inv_m = one / t.array(*<&[f64; LANES]>::try_from(&c.mass[group.clone()]).unwrap());
-        let rows = |col: &[D::Vector]| *<&[D::Vector; LANES]>::try_from(&col[group.clone()]).unwrap();
-        let a = V::<D>::from_lanes(t, &rows(c.force)) * inv_m + gravity;
-        let v = V::<D>::from_lanes(t, &rows(c.velocity)) + a * kick;
+        let inv_m = one / F64s::load(t, c.mass, at);
+        let a = V::<D>::load(t, c.force, at) * inv_m + gravity;
+        let v = V::<D>::load(t, c.velocity, at) + a * kick;
         let dx = v * dt;
-        let x = V::<D>::from_lanes(t, &rows(c.position)) + dx;
+        let x = V::<D>::load(t, c.position, at) + dx;
         max_move2 = dx.norm_squared().max(max_move2);
-        v.store((&mut c.velocity[group.clone()]).try_into().unwrap());
-        x.store((&mut c.position[group.clone()]).try_into().unwrap());
-        let mut outside = crate::lanes::Mask::default();
+        v.store_at(c.velocity, at);
+        x.store_at(c.position, at);
+        let mut outside = Mask::default();
         for k in 0..D::DIM {
             let xk = x.component(k);
             outside = outside | xk.lt(t.splat(lo[k])) | xk.ge(t.splat(hi[k]));
         }
         if outside.any() {
-            for i in group.clone() {
+            for i in at..at + LANES {
                 wrap_one(&prm.periodic, &mut c.position[i], None);
             }
         }
-        guard = guard + a + v + V::<D>::from_lanes(t, &rows(c.position));
+        guard = guard + a + v + V::<D>::load(t, c.position, at);
         if !prm.rotation {
             continue;
         }
-        let spins = |col: &[D::Angular]| *<&[D::Angular; LANES]>::try_from(&col[group.clone()]).unwrap();
-        let inv_i = one / t.array(*<&[f64; LANES]>::try_from(&c.inertia[group.clone()]).unwrap());
-        let al = W::<D>::from_lanes(t, &spins(c.moment)) * inv_i;
-        let w = W::<D>::from_lanes(t, &spins(c.angular_velocity)) + al * kick;
-        w.store((&mut c.angular_velocity[group.clone()]).try_into().unwrap());
+        let al = W::<D>::load(t, c.moment, at) * (one / F64s::load(t, c.inertia, at));
+        let w = W::<D>::load(t, c.angular_velocity, at) + al * kick;
+        w.store_at(c.angular_velocity, at);
         angular_guard = angular_guard + al + w;
         if prm.orientation {
-            for i in group {
+            for i in at..at + LANES {
                 c.rotation[i] = D::rotate(c.rotation[i], c.angular_velocity[i], prm.dt);
                 orientations_finite &= D::rotation_finite(c.rotation[i]);
             }
         }
     }
-    let sum = |v: [f64; LANES]| v.iter().sum::<f64>();
-    let mut g = D::Vector::ZERO;
-    for k in 0..D::DIM {
-        g.set(k, sum(guard.component(k).to_array()));
-    }
-    let mut ag = D::Angular::ZERO;
-    for k in 0..D::ANGULAR_DOF {
-        ag.set(k, sum(angular_guard.component(k).to_array()));
-    }
     LaneGuards {
         max_move2: max_move2.to_array().into_iter().fold(0.0, f64::max),
-        guard: g,
-        angular_guard: ag,
+        guard: guard.sum(),
+        angular_guard: angular_guard.sum(),
         orientations_finite,
     }
 }

@@ -491,6 +491,31 @@ pub trait Lanes:
     fn component(&self, k: usize) -> F64s;
     /// Sets component `k` of every lane.
     fn set_component(&mut self, k: usize, c: F64s);
+    /// `col[at + l]` in lane `l`.
+    ///
+    /// # Panics
+    /// When `col` has fewer than `at + LANES` entries.
+    #[inline(always)]
+    fn load(t: Simd, col: &[Self::Scalar], at: usize) -> Self {
+        Self::from_lanes(t, col[at..at + LANES].try_into().expect("LANES entries"))
+    }
+    /// Writes lane `l` to `col[at + l]`.
+    ///
+    /// # Panics
+    /// When `col` has fewer than `at + LANES` entries.
+    #[inline(always)]
+    fn store_at(self, col: &mut [Self::Scalar], at: usize) {
+        self.store((&mut col[at..at + LANES]).try_into().expect("LANES entries"));
+    }
+    /// The sum of the lanes, component by component (in lane order).
+    #[inline(always)]
+    fn sum(self) -> Self::Scalar {
+        let mut total = Self::Scalar::ZERO;
+        for k in 0..Self::Scalar::N {
+            total.set(k, self.component(k).to_array().iter().sum());
+        }
+        total
+    }
     /// The same value in every lane.
     #[inline(always)]
     fn splat(t: Simd, v: Self::Scalar) -> Self {

@@ -96,3 +96,33 @@ fn user_defined_law_runs_a_collision() {
     assert!(vel[0].x.abs() < 1e-4 * v && (vel[1].x - v).abs() < 1e-4 * v, "{vel:?}");
     assert!(sim.world.energy().relative_closure_error() < 1e-6);
 }
+
+#[test]
+fn a_law_that_cannot_exchange_bodies_keeps_the_particles_unsorted() {
+    let mut world = World::new(WorldConfig::<D3> {
+        sort_every: 10,
+        ..WorldConfig::default()
+    })
+    .unwrap();
+    // Added in an order that sorting would change: the right one first.
+    world
+        .add_particles([
+            ParticleDesc::new(DVec3::new(1.0, 0.0, 0.0), 0.1, 1.0),
+            ParticleDesc::new(DVec3::ZERO, 0.1, 1.0),
+        ])
+        .unwrap();
+    let stage = ContactStage::<D3, _>::new(RecordingSpring, PairTable::uniform(SpringParams { k: 1e4 }));
+    let mut sim = Simulation::new(world, stage);
+    let before = sim.world.particles().clone();
+    assert_eq!(sim.sort_particles(), Err(InputError::CannotRenumber));
+    assert_eq!(sim.step(), Err(StepError::Input(InputError::CannotRenumber)));
+    assert_eq!(sim.world.particles(), &before);
+    assert_eq!(sim.world.step_count(), 0);
+    // With the linear law (which can) the same world sorts, and the particles swap.
+    let law = LinearParams::new(1e4, 4e3, 0.5).unwrap();
+    let mut sim = Simulation::new(sim.world, ContactStage::new(LinearLaw, PairTable::uniform(law)));
+    sim.step().unwrap();
+    let p = sim.world.particles();
+    assert_eq!((p.id(0), p.id(1)), (1, 0));
+    assert_eq!(p.position()[0], DVec3::ZERO);
+}

@@ -3,7 +3,8 @@
 //! two, and with the pair kernel's vector lanes and without, gives the same state, bit for
 //! bit, at every checkpoint: positions, velocities, spins, orientations, contact states and
 //! forces, wall loads and the energy ledger (compared as restart bytes, which hold all of
-//! them).
+//! them). The particles are sorted into cell order every 50 steps, so the renumbering is held
+//! to the same rule.
 #![cfg(all(feature = "parallel", feature = "serde"))]
 
 use dem::contact::packing::{random_placement, BoxRegion, UniformRadii};
@@ -20,6 +21,7 @@ fn scene<D: WallDim>(count: usize, side: f64, way: Way) -> Simulation<D, Contact
         gravity,
         vector_lanes: way.lanes,
         track_energy: way.ledger,
+        sort_every: 50,
         ..WorldConfig::default()
     })
     .unwrap();
@@ -97,8 +99,10 @@ fn run<D: WallDim>(way: Way, count: usize, side: f64, checkpoints: usize, every:
         for _ in 0..checkpoints {
             for _ in 0..every {
                 sim.step().unwrap();
-                let now: std::collections::BTreeSet<(u32, u32)> =
-                    sim.stages.particle_contacts().contacts().map(|(p, _)| p).collect();
+                let id = |i: u32| sim.world.particles().id(i as usize);
+                let now: std::collections::BTreeSet<(usize, usize)> = (sim.stages.particle_contacts().contacts())
+                    .map(|((i, j), _)| (id(i).min(id(j)), id(i).max(id(j))))
+                    .collect();
                 changes += now.symmetric_difference(&before).count();
                 before = now;
                 assert!(
@@ -108,6 +112,8 @@ fn run<D: WallDim>(way: Way, count: usize, side: f64, checkpoints: usize, every:
             }
             states.push(dem::restart::save(&sim).unwrap());
         }
+        let p = sim.world.particles();
+        assert!((0..p.len()).any(|i| p.id(i) != i), "the particles were renumbered");
         if way.ledger {
             let e = sim.world.energy();
             assert!(e.friction > 0.0, "contacts slid: {e:?}");

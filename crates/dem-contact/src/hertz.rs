@@ -106,6 +106,14 @@ impl<D: Dim> ContactLaw<D> for HertzMindlin {
     type Params = HertzParams;
     type State = ShearForce<D::Vector>;
 
+    fn can_exchange_bodies(&self) -> bool {
+        true
+    }
+
+    fn exchange_bodies(&self, state: &mut Self::State) {
+        state.exchange();
+    }
+
     #[inline]
     fn force(&self, p: &HertzParams, c: &ContactInput<D>, state: &mut Self::State) -> ContactOutput<D> {
         let a = (c.effective_radius * c.overlap).sqrt(); // contact radius

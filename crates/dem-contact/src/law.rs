@@ -149,6 +149,20 @@ pub trait ContactLaw<D: Dim>: Send + Sync + crate::MaybeSerde {
     /// the time-step estimate.
     fn stiffness(&self, params: &Self::Params, overlap: f64, effective_radius: f64) -> Stiffness;
 
+    /// Whether [`ContactLaw::exchange_bodies`] is implemented. A law that says no (the
+    /// default) keeps its stage from following a renumbering of the particles, so the world
+    /// refuses to sort them.
+    fn can_exchange_bodies(&self) -> bool {
+        false
+    }
+
+    /// Turns `state` into the state of the same contact seen with its two bodies exchanged:
+    /// the normal, the relative motion and the force on body 2 all change sign. Called when a
+    /// renumbering reverses a pair's order, only if [`ContactLaw::can_exchange_bodies`].
+    fn exchange_bodies(&self, state: &mut Self::State) {
+        let _ = state;
+    }
+
     /// Normal dashpot coefficient (N s/m) of a contact, for controllers that must not fight it
     /// (wall servos). Zero for laws without a dashpot.
     fn normal_damping(&self, params: &Self::Params, effective_mass: f64, overlap: f64, effective_radius: f64) -> f64 {

@@ -81,6 +81,13 @@ pub struct ShearForce<V> {
     pub force: V,
 }
 
+impl<V: Vector> ShearForce<V> {
+    /// The state with the two bodies exchanged: the force on the other body, of opposite sign.
+    pub fn exchange(&mut self) {
+        self.force = self.force * -1.0;
+    }
+}
+
 /// The linear spring law with Coulomb slip and optional dashpots.
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -89,6 +96,14 @@ pub struct LinearLaw;
 impl<D: Dim> ContactLaw<D> for LinearLaw {
     type Params = LinearParams;
     type State = ShearForce<D::Vector>;
+
+    fn can_exchange_bodies(&self) -> bool {
+        true
+    }
+
+    fn exchange_bodies(&self, state: &mut Self::State) {
+        state.exchange();
+    }
 
     #[inline(always)]
     fn force(&self, p: &LinearParams, c: &ContactInput<D>, state: &mut Self::State) -> ContactOutput<D> {

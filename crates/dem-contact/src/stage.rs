@@ -16,7 +16,8 @@ use crate::table::ContactTable;
 use crate::wall::WallDim;
 use dem_core::grid::CellGrid;
 use dem_core::{
-    positive, ForceBuffers, ForceStage, InputError, Particles, Periodic, StageContext, StageEnergy, StepError, Vector,
+    positive, ForceBuffers, ForceStage, InputError, Particles, Periodic, Renumbering, StageContext, StageEnergy,
+    StepError, Vector,
 };
 
 /// Settings of the contact stage.
@@ -620,6 +621,31 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
         let pairs = self.particle_contacts.contact_forces().map(|(_, f)| 2.0 * f.norm());
         let walls = self.wall_contacts.contact_forces().map(|(_, f)| f.norm());
         pairs.chain(walls).sum()
+    }
+
+    fn can_renumber(&self) -> bool {
+        self.law.can_exchange_bodies()
+    }
+
+    /// Moves the contact tables to the new indices (a pair whose order reverses has its
+    /// state turned by [`ContactLaw::exchange_bodies`]). The renumbered particles carry a new
+    /// revision, so the candidates are searched again at the next evaluation, the states
+    /// carried over as at any rebuild.
+    fn renumber(&mut self, map: &Renumbering) {
+        let law = &self.law;
+        self.particle_contacts.renumber(
+            |(i, j)| {
+                let (a, b) = (map.new_index(i), map.new_index(j));
+                ((a.min(b), a.max(b)), a > b)
+            },
+            |state, force| {
+                law.exchange_bodies(state);
+                *force = *force * -1.0;
+            },
+        );
+        self.wall_contacts
+            .renumber(|(w, i)| ((w, map.new_index(i)), false), |_, _| {});
+        self.blocks.built_for = None;
     }
 
     fn check_consistency(&self, p: &Particles<D>) -> Result<(), InputError> {

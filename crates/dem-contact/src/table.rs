@@ -79,6 +79,36 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
         self.spare_force = std::mem::replace(&mut self.force, force);
     }
 
+    /// Moves every pair to new indices: `pair` becomes `to(pair).0`, and when `to(pair).1` says
+    /// its two bodies exchanged roles, `exchange` turns its state and force around. The table
+    /// is sorted again; states, flags and forces go with their pairs.
+    pub fn renumber(
+        &mut self,
+        to: impl Fn((u32, u32)) -> ((u32, u32), bool),
+        exchange: impl Fn(&mut S, &mut V),
+    ) {
+        let mut moved: Vec<((u32, u32), usize, bool)> = (self.pairs.iter().enumerate())
+            .map(|(k, &p)| {
+                let (q, reversed) = to(p);
+                (q, k, reversed)
+            })
+            .collect();
+        moved.sort_unstable_by_key(|m| m.0);
+        let (mut state, mut force) = (Vec::with_capacity(moved.len()), Vec::with_capacity(moved.len()));
+        for &(_, k, reversed) in &moved {
+            let (mut s, mut f) = (self.state[k], self.force[k]);
+            if reversed {
+                exchange(&mut s, &mut f);
+            }
+            state.push(s);
+            force.push(f);
+        }
+        self.touching = moved.iter().map(|m| self.touching[m.1]).collect();
+        self.pairs = moved.into_iter().map(|m| m.0).collect();
+        self.state = state;
+        self.force = force;
+    }
+
     /// Checks that the columns have one entry per pair, the pairs are sorted and unique, and
     /// their two indices lie below `first` and `second`.
     pub fn check_consistency(&self, first: usize, second: usize) -> Result<(), dem_core::InputError> {
@@ -158,5 +188,31 @@ mod tests {
         assert_eq!(t.pairs(), &[(0, 2), (1, 2), (1, 3)]);
         assert_eq!(t.states(), &[0, 9, 0]);
         assert_eq!(t.touching(), &[false, true, false]);
+    }
+
+    #[test]
+    fn renumbered_pairs_keep_their_states_and_turn_when_reversed() {
+        let mut t = ContactTable::<i32, f64>::new();
+        t.replace_pairs(&[(0, 1), (0, 2), (1, 2)]);
+        t.state.copy_from_slice(&[1, 2, 3]);
+        t.force.copy_from_slice(&[10.0, 20.0, 30.0]);
+        t.touching.copy_from_slice(&[true, false, true]);
+        // 0 -> 2, 1 -> 0, 2 -> 1: (0, 1) -> (0, 2) reversed, (0, 2) -> (1, 2) reversed,
+        // (1, 2) -> (0, 1).
+        let new = [2u32, 0, 1];
+        t.renumber(
+            |(a, b)| {
+                let (a, b) = (new[a as usize], new[b as usize]);
+                ((a.min(b), a.max(b)), a > b)
+            },
+            |s, f| {
+                *s = -*s;
+                *f = -*f;
+            },
+        );
+        assert_eq!(t.pairs(), &[(0, 1), (0, 2), (1, 2)]);
+        assert_eq!(t.states(), &[3, -1, -2]);
+        assert_eq!(t.forces(), &[30.0, -10.0, -20.0]);
+        assert_eq!(t.touching(), &[true, true, false]);
     }
 }

@@ -88,6 +88,14 @@ pub enum InputError {
         /// Why it was refused.
         detail: String,
     },
+    /// Particles cannot be renumbered: a force stage keeps per-particle indices it cannot
+    /// move ([`crate::ForceStage::can_renumber`]).
+    #[error(
+        "the particles cannot be sorted into cell order: a force stage cannot follow a \
+         renumbering (ForceStage::can_renumber is false); set WorldConfig::sort_every to 0, \
+         or implement ForceStage::renumber for the stage"
+    )]
+    CannotRenumber,
     /// A fixed time step above the stability estimate, refused.
     #[error(
         "time step {dt} s exceeds the critical estimate {estimate} s (safety factor included); \

@@ -149,8 +149,15 @@ pub struct Particles<D: Dim> {
     /// The periodic axes of the space the positions live in.
     pub(crate) periodic: Periodic,
     /// Counts edits other than the integrator's motion (particles added, moved by hand,
-    /// resized), so that search structures know when to rebuild.
+    /// resized, renumbered), so that search structures know when to rebuild.
     pub(crate) revision: u64,
+    /// `id[i]`: the id of the particle at index `i` (its index when it was added). Empty
+    /// while the particles have never been renumbered, when ids and indices are equal.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub(crate) id: Vec<u32>,
+    /// `index_of[id]`: the index of particle `id`; empty with `id`.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub(crate) index_of: Vec<u32>,
 }
 
 impl<D: Dim> Particles<D> {
@@ -231,8 +238,50 @@ impl<D: Dim> Particles<D> {
         self.radius.iter().copied().fold(0.0, f64::max)
     }
 
+    /// The id of the particle at index `i`: its index when it was added, which it keeps when
+    /// the particles are renumbered ([`crate::Renumbering`]).
+    #[inline]
+    pub fn id(&self, i: usize) -> usize {
+        self.id.get(i).map_or(i, |&id| id as usize)
+    }
+
+    /// The index now of the particle with id `id`, if there is one.
+    pub fn index_of(&self, id: usize) -> Option<usize> {
+        if self.index_of.is_empty() {
+            (id < self.len()).then_some(id)
+        } else {
+            self.index_of.get(id).map(|&i| i as usize)
+        }
+    }
+
+    /// Moves every column to the new indices of `map` (of as many particles).
+    pub(crate) fn renumber(&mut self, map: &crate::Renumbering) {
+        assert_eq!(map.len(), self.len(), "a renumbering of another number of particles");
+        self.revision += 1;
+        map.apply(&mut self.position);
+        map.apply(&mut self.velocity);
+        map.apply(&mut self.rotation);
+        map.apply(&mut self.angular_velocity);
+        map.apply(&mut self.radius);
+        map.apply(&mut self.mass);
+        map.apply(&mut self.inertia);
+        map.apply(&mut self.fixity);
+        map.apply(&mut self.material);
+        let n = self.len() as u32;
+        self.id = (0..n).map(|i| self.id(map.old_index(i) as usize) as u32).collect();
+        self.index_of = vec![0; self.len()];
+        for (i, &id) in self.id.iter().enumerate() {
+            self.index_of[id as usize] = i as u32;
+        }
+    }
+
     pub(crate) fn push(&mut self, p: &ParticleDesc<D>) {
         self.revision += 1;
+        if !self.id.is_empty() {
+            // Ids are the indices of addition, 0.. without gaps: the next is the count.
+            self.id.push(self.len() as u32);
+            self.index_of.push(self.len() as u32);
+        }
         self.position.push(self.periodic.wrap(p.position));
         self.velocity.push(p.velocity);
         self.rotation.push(D::identity_rotation());
@@ -254,6 +303,11 @@ impl<D: Dim> Particles<D> {
         self.inertia.truncate(n);
         self.fixity.truncate(n);
         self.material.truncate(n);
+        if !self.id.is_empty() {
+            // Only the particles just pushed (ids n.., at indices n..) are dropped.
+            self.id.truncate(n);
+            self.index_of.truncate(n);
+        }
     }
 
     pub(crate) fn check_index(&self, index: usize) -> Result<(), InputError> {

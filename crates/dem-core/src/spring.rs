@@ -6,6 +6,7 @@
 use crate::dim::{Dim, Vector};
 use crate::error::{finite_vector, positive, InputError, StepError};
 use crate::particles::Particles;
+use crate::renumber::Renumbering;
 use crate::stage::{ForceBuffers, ForceStage, StageContext, StageEnergy};
 
 /// One spring from a particle's centre to a fixed anchor point.
@@ -99,5 +100,15 @@ impl<D: Dim> ForceStage<D> for AnchorSprings<D> {
             positive("spring stiffness", s.stiffness)?;
         }
         Ok(())
+    }
+
+    fn can_renumber(&self) -> bool {
+        true
+    }
+
+    fn renumber(&mut self, map: &Renumbering) {
+        for s in &mut self.springs {
+            s.particle = map.new_index(s.particle as u32) as usize;
+        }
     }
 }

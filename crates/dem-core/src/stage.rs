@@ -9,6 +9,7 @@
 use crate::dim::Dim;
 use crate::error::StepError;
 use crate::particles::Particles;
+use crate::renumber::Renumbering;
 
 /// Force and moment accumulators, one entry per particle. Zeroed by the cycle before the stages
 /// run. `moment` is empty when the scene has no rotation.
@@ -123,11 +124,28 @@ pub trait ForceStage<D: Dim> {
         let _ = particles;
         Ok(())
     }
+
+    /// Whether the stage follows a renumbering of the particles ([`ForceStage::renumber`]).
+    /// The default says no, so a stage written before sorting existed is never handed
+    /// indices it does not expect: the world refuses to sort with it.
+    fn can_renumber(&self) -> bool {
+        false
+    }
+
+    /// Moves every per-particle index the stage keeps (pairs, reference positions, ...) to
+    /// the particles' new indices, keeping every state. Called only when
+    /// [`ForceStage::can_renumber`] says yes, before the next evaluation.
+    fn renumber(&mut self, map: &Renumbering) {
+        let _ = map;
+    }
 }
 
 impl<D: Dim> ForceStage<D> for () {
     fn accumulate(&mut self, _: &StageContext<'_, D>, _: &mut ForceBuffers<D>) -> Result<(), StepError> {
         Ok(())
+    }
+    fn can_renumber(&self) -> bool {
+        true
     }
 }
 
@@ -161,6 +179,16 @@ macro_rules! tuple_stage {
                 $($name.check_consistency(p)?;)+
                 Ok(())
             }
+            #[allow(non_snake_case)]
+            fn can_renumber(&self) -> bool {
+                let ($($name,)+) = self;
+                true $(&& $name.can_renumber())+
+            }
+            #[allow(non_snake_case)]
+            fn renumber(&mut self, map: &Renumbering) {
+                let ($($name,)+) = self;
+                $($name.renumber(map);)+
+            }
         }
     };
 }
@@ -184,5 +212,11 @@ impl<D: Dim, S: ForceStage<D> + ?Sized> ForceStage<D> for Box<S> {
     }
     fn check_consistency(&self, p: &Particles<D>) -> Result<(), crate::InputError> {
         (**self).check_consistency(p)
+    }
+    fn can_renumber(&self) -> bool {
+        (**self).can_renumber()
+    }
+    fn renumber(&mut self, map: &Renumbering) {
+        (**self).renumber(map)
     }
 }

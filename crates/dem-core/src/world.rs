@@ -9,6 +9,7 @@ use crate::integrator::{integrate, verlet_drift, Integrator, Pass, PassColumns, 
 use crate::lanes::Simd;
 use crate::particles::{Fixity, ParticleDesc, Particles};
 use crate::periodic::Periodic;
+use crate::renumber::Renumbering;
 use crate::stage::{ForceBuffers, ForceStage, StageContext, StageEnergy};
 use crate::timestep::{critical_time_step, TimeStep, DEFAULT_SAFETY};
 use std::ops::Range;
@@ -53,6 +54,13 @@ pub struct WorldConfig<D: Dim> {
     /// the sameness.
     #[cfg_attr(feature = "serde", serde(skip, default = "lanes_by_default"))]
     pub vector_lanes: bool,
+    /// Renumber the particles into cell order every this many steps (0: never, the default),
+    /// as LAMMPS's `atom_modify sort` does, so that neighbours stay near in memory as the
+    /// particles flow (see [`crate::Renumbering`]). Indices then change; a particle keeps its
+    /// id ([`Particles::id`], [`Particles::index_of`]). Every stage must be able to follow
+    /// ([`ForceStage::can_renumber`]), or the step is refused.
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub sort_every: u64,
 }
 
 /// [`WorldConfig::vector_lanes`]'s default, for a configuration read from a restart file.
@@ -76,6 +84,7 @@ impl<D: Dim> Default for WorldConfig<D> {
             energy_tolerance: 1.0,
             max_initial_overlap: 0.01,
             vector_lanes: true,
+            sort_every: 0,
         }
     }
 }
@@ -330,6 +339,23 @@ impl<D: Dim> World<D> {
             return Err(InputError::InvalidShape {
                 what: "world",
                 detail: format!("particle columns of unequal length ({n} positions, others {lengths:?})"),
+            });
+        }
+        let ids_bad = if p.id.is_empty() {
+            !p.index_of.is_empty()
+        } else {
+            p.id.len() != n
+                || p.index_of.len() != n
+                || p.id.iter().enumerate().any(|(i, &id)| p.index_of.get(id as usize) != Some(&(i as u32)))
+        };
+        if ids_bad {
+            return Err(InputError::InvalidShape {
+                what: "world",
+                detail: format!(
+                    "particle ids ({}) and their indices ({}) are not inverse permutations of 0..{n}",
+                    p.id.len(),
+                    p.index_of.len()
+                ),
             });
         }
         p.periodic.validate(D::DIM)?;
@@ -745,6 +771,10 @@ impl<D: Dim> World<D> {
         if let Some(step) = self.poisoned {
             return Err(StepError::Poisoned { step });
         }
+        let every = self.config.sort_every;
+        if every > 0 && self.step.is_multiple_of(every) {
+            self.sort_particles(stages)?;
+        }
         let estimate = self.choose_time_step(stages)?;
         let r = self.step_inner(stages);
         let estimate = if r.is_err() {
@@ -753,6 +783,35 @@ impl<D: Dim> World<D> {
             estimate
         };
         self.poison_on(r, estimate)
+    }
+
+    /// Renumbers the particles into cell order now (cells of side the largest diameter; see
+    /// [`crate::Renumbering`]), moving every particle column, the integrator's state and the
+    /// stages' per-particle data with them. Returns whether any index changed; particles
+    /// already in order are left as they are. Refused, with nothing changed, when a stage
+    /// cannot follow ([`ForceStage::can_renumber`]).
+    pub fn sort_particles<S: ForceStage<D>>(&mut self, stages: &mut S) -> Result<bool, InputError> {
+        if !stages.can_renumber() {
+            return Err(InputError::CannotRenumber);
+        }
+        let p = &self.particles;
+        if p.len() < 2 {
+            return Ok(false);
+        }
+        let map = Renumbering::by_cell(&p.position, 2.0 * p.max_radius(), &p.periodic)?;
+        if map.is_identity() {
+            return Ok(false);
+        }
+        self.particles.renumber(&map);
+        map.apply(&mut self.applied_force);
+        map.apply(&mut self.applied_moment);
+        map.apply(&mut self.forces.force);
+        map.apply(&mut self.forces.moment);
+        map.apply(&mut self.previous);
+        map.apply(&mut self.accel);
+        map.apply(&mut self.angular_accel);
+        stages.renumber(&map);
+        Ok(true)
     }
 
     /// Mean and maximum unbalanced-force ratio, as PFC defines them: the mean (and the
@@ -829,6 +888,11 @@ impl<D: Dim, S: ForceStage<D>> Simulation<D, S> {
     /// One step.
     pub fn step(&mut self) -> Result<(), StepError> {
         self.world.step_with(&mut self.stages)
+    }
+
+    /// Renumbers the particles into cell order now ([`World::sort_particles`]).
+    pub fn sort_particles(&mut self) -> Result<bool, InputError> {
+        self.world.sort_particles(&mut self.stages)
     }
 
     /// `n` steps.

@@ -9,15 +9,19 @@
 //! verdict.
 //!
 //! `cargo run --release --example bench_pack -- [--dim 2|3] [--size 10k|100k|1m | --counts
-//! NXxNYxNZ] [--steps N] [--threads N] [--rebuild-every-step] [--out DIR]`
+//! NXxNYxNZ] [--steps N] [--threads N] [--rebuild-every-step] [--shuffle] [--sort-every N]
+//! [--out DIR]`
 //!
 //! Defaults: 3D, 10k, the spec's step count for the size (5000, 1000, 200), one thread.
+//! `--shuffle` puts the particles in random order before the run (`dem::scenes::shuffle`);
+//! `--sort-every N` sorts them into cell order every N steps (`WorldConfig::sort_every`),
+//! the first time at the untimed first step.
 
 use dem::bench::peak_memory_bytes;
 use dem::contact::measure::max_overlap;
 use dem::core::verify::{flag_value, has_flag, out_dir_from_args, parsed_flag, Verdict};
 use dem::prelude::*;
-use dem::scenes::{lattice_pack, PackCensus};
+use dem::scenes::{lattice_pack, shuffle, PackCensus};
 use std::time::Instant;
 
 /// The spec's sizes: particle counts per axis and steps.
@@ -52,13 +56,25 @@ struct Outcome {
     overlap: f64,
 }
 
+/// How a run is made besides its size.
+#[derive(Copy, Clone)]
+struct Options {
+    rebuild: bool,
+    shuffle: bool,
+    sort_every: u64,
+}
+
 fn run<D: WallDim>(
     counts: [usize; 3],
     steps: u64,
-    rebuild: bool,
+    o: Options,
 ) -> Result<Outcome, Box<dyn std::error::Error + Send + Sync>> {
     let mut sim = lattice_pack::<D>(counts, false)?;
-    if rebuild {
+    if o.shuffle {
+        shuffle(&mut sim, 7)?;
+    }
+    sim.world.set_sort_every(o.sort_every);
+    if o.rebuild {
         let settings = ContactSettings {
             rebuild_every_step: true,
             ..ContactSettings::default()
@@ -94,12 +110,17 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let steps: u64 = parsed_flag("steps", default_steps)?;
     let threads: usize = parsed_flag("threads", 1)?;
     let rebuild = has_flag("rebuild-every-step");
+    let options = Options {
+        rebuild,
+        shuffle: has_flag("shuffle"),
+        sort_every: parsed_flag("sort-every", 0)?,
+    };
     let out = out_dir_from_args()?;
     let go = || {
         if dim == 2 {
-            run::<D2>(counts, steps, rebuild)
+            run::<D2>(counts, steps, options)
         } else {
-            run::<D3>(counts, steps, rebuild)
+            run::<D3>(counts, steps, options)
         }
     };
     let o = dem::parallel::with_threads(threads, go)??;
@@ -116,6 +137,14 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
             ", neighbour list rebuilt every step"
         } else {
             ""
+        }
+    );
+    println!(
+        "particle order        {}{}",
+        if options.shuffle { "shuffled" } else { "lattice" },
+        match options.sort_every {
+            0 => String::new(),
+            n => format!(", sorted into cell order every {n} steps"),
         }
     );
     println!("timed loop            {:.3} s", o.loop_s);
@@ -136,9 +165,11 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     }
     // Machine-readable line for scripts/compare_lammps.
     println!(
-        "RESULT dim={dim} n={} steps={} threads={threads} rebuild={rebuild} rate={rate:.6e} peak_bytes={}",
+        "RESULT dim={dim} n={} steps={} threads={threads} rebuild={rebuild} shuffle={} sort_every={} rate={rate:.6e} peak_bytes={}",
         o.particles,
         o.steps,
+        options.shuffle,
+        options.sort_every,
         peak.unwrap_or(0)
     );
     if let Some(dir) = out {

@@ -15,7 +15,8 @@ mod tests {
     #[test]
     fn peak_memory_is_read_on_linux() {
         if cfg!(target_os = "linux") {
-            let v = vec![1u8; 8 << 20];
+            // black_box: an optimised build would otherwise drop the untouched buffer.
+            let v = std::hint::black_box(vec![1u8; 8 << 20]);
             let peak = super::peak_memory_bytes().expect("VmHWM");
             assert!(peak >= 8 << 20, "{peak} for {} bytes held", v.len());
         }

@@ -1,7 +1,11 @@
 //! Scenes shared by examples, benchmarks and tests, built through the public API only.
 
 use dem_contact::{ContactStage, Dashpot, LinearLaw, LinearParams, PairTable, WallDim};
-use dem_core::{InputError, ParticleDesc, Periodic, Simulation, TimeStep, Vector, World, WorldConfig};
+use dem_core::{
+    Dim, ForceStage, InputError, ParticleDesc, Periodic, Renumbering, Simulation, TimeStep, Vector, World, WorldConfig,
+};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
 
 /// The pack benchmark scene of `shared/peers` (LAMMPS `in.pack2d` / `in.pack3d`): unit
 /// particles (d = 1, m = 1) on a square or simple-cubic lattice of lateral spacing a = 0.999,
@@ -68,6 +72,14 @@ pub fn lattice_pack<D: WallDim>(
     let mut contacts = ContactStage::new(LinearLaw, PairTable::uniform(params));
     contacts.add_wall(D::half_space(D::Vector::ZERO, D::unit(up))?, 0)?;
     Ok(Simulation::new(world, contacts))
+}
+
+/// Puts the particles in a random order (seeded), with their states: the worst case for
+/// memory locality, which [`WorldConfig::sort_every`] repairs.
+pub fn shuffle<D: Dim, S: ForceStage<D>>(sim: &mut Simulation<D, S>, seed: u64) -> Result<(), InputError> {
+    let mut order: Vec<u32> = (0..sim.world.particles().len() as u32).collect();
+    order.shuffle(&mut rand_pcg::Pcg64::seed_from_u64(seed));
+    sim.world.renumber(&Renumbering::from_order(order)?, &mut sim.stages)
 }
 
 /// Contacts of a [`lattice_pack`] as LAMMPS's census counts them.

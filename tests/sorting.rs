@@ -27,23 +27,32 @@ fn scene(sort_every: u64) -> Sim {
     world.add_particles(descs).unwrap();
     let law = LinearParams::new(1e6, 4e5, 0.5).unwrap();
     let mut contacts = ContactStage::new(LinearLaw, PairTable::uniform(law));
-    contacts.add_wall(Wall3::plane(DVec3::ZERO, DVec3::Z).unwrap(), 0).unwrap();
+    contacts
+        .add_wall(Wall3::plane(DVec3::ZERO, DVec3::Z).unwrap(), 0)
+        .unwrap();
     let mut sim = Simulation::new(world, contacts);
     sim.run(600).unwrap();
     sim
 }
 
-/// The particle contacts keyed by the ids of their two particles (first id smaller), with
-/// the state and force as seen from that order.
-fn contacts_by_id(sim: &Sim) -> Vec<((usize, usize), (DVec3, DVec3, bool))> {
+/// A contact keyed by the ids of its two particles (first id smaller), with its shear force,
+/// force and touching flag as seen from that order.
+type ContactById = ((usize, usize), (DVec3, DVec3, bool));
+
+/// The particle contacts by id, sorted.
+fn contacts_by_id(sim: &Sim) -> Vec<ContactById> {
     let (p, t) = (sim.world.particles(), sim.stages.particle_contacts());
-    let mut out: Vec<_> = (t.pairs().iter().zip(t.states()).zip(t.forces().iter().zip(t.touching())))
-        .map(|((&(i, j), s), (&f, &touching))| {
-            let (a, b) = (p.id(i as usize), p.id(j as usize));
-            let turn = if a < b { 1.0 } else { -1.0 };
-            ((a.min(b), a.max(b)), (s.force * turn, f * turn, touching))
-        })
-        .collect();
+    let mut out: Vec<_> = (t
+        .pairs()
+        .iter()
+        .zip(t.states())
+        .zip(t.forces().iter().zip(t.touching())))
+    .map(|((&(i, j), s), (&f, &touching))| {
+        let (a, b) = (p.id(i as usize), p.id(j as usize));
+        let turn = if a < b { 1.0 } else { -1.0 };
+        ((a.min(b), a.max(b)), (s.force * turn, f * turn, touching))
+    })
+    .collect();
     out.sort_by_key(|c| c.0);
     out
 }
@@ -52,7 +61,10 @@ fn contacts_by_id(sim: &Sim) -> Vec<((usize, usize), (DVec3, DVec3, bool))> {
 fn a_sort_moves_every_state_with_its_particle() {
     let mut sorted = scene(0);
     let twin = sorted.clone();
-    assert!(sorted.sort_particles().unwrap(), "random placement is not in cell order");
+    assert!(
+        sorted.sort_particles().unwrap(),
+        "random placement is not in cell order"
+    );
     assert!(!sorted.sort_particles().unwrap(), "a sorted set sorts to itself");
     sorted.world.check_consistency().unwrap();
 

@@ -82,11 +82,7 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
     /// Moves every pair to new indices: `pair` becomes `to(pair).0`, and when `to(pair).1` says
     /// its two bodies exchanged roles, `exchange` turns its state and force around. The table
     /// is sorted again; states, flags and forces go with their pairs.
-    pub fn renumber(
-        &mut self,
-        to: impl Fn((u32, u32)) -> ((u32, u32), bool),
-        exchange: impl Fn(&mut S, &mut V),
-    ) {
+    pub fn renumber(&mut self, to: impl Fn((u32, u32)) -> ((u32, u32), bool), exchange: impl Fn(&mut S, &mut V)) {
         let mut moved: Vec<((u32, u32), usize, bool)> = (self.pairs.iter().enumerate())
             .map(|(k, &p)| {
                 let (q, reversed) = to(p);

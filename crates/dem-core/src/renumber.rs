@@ -36,19 +36,26 @@ impl Renumbering {
     pub fn by_cell<V: Vector>(points: &[V], cell: f64, periodic: &Periodic) -> Result<Self, InputError> {
         let mut grid = CellGrid::new();
         grid.build(points, cell, periodic)?;
-        Ok(Self::from_order(grid.sorted_indices().to_vec()))
+        Self::from_order(grid.sorted_indices().to_vec())
     }
 
-    /// The renumbering that puts the particle now at `old_of_new[k]` at `k`. Panics unless
+    /// The renumbering that puts the particle now at `old_of_new[k]` at `k`; refused unless
     /// `old_of_new` is a permutation of `0..len`.
-    pub fn from_order(old_of_new: Vec<u32>) -> Self {
-        let mut new_of_old = vec![u32::MAX; old_of_new.len()];
+    pub fn from_order(old_of_new: Vec<u32>) -> Result<Self, InputError> {
+        let n = old_of_new.len();
+        let mut new_of_old = vec![u32::MAX; n];
         for (new, &old) in old_of_new.iter().enumerate() {
-            let slot = &mut new_of_old[old as usize];
-            assert!(*slot == u32::MAX, "index {old} appears twice in a renumbering");
-            *slot = new as u32;
+            match new_of_old.get_mut(old as usize) {
+                Some(slot) if *slot == u32::MAX => *slot = new as u32,
+                _ => {
+                    return Err(InputError::InvalidShape {
+                        what: "renumbering",
+                        detail: format!("index {old} at {new} is repeated or not below {n}"),
+                    })
+                }
+            }
         }
-        Self { old_of_new, new_of_old }
+        Ok(Self { old_of_new, new_of_old })
     }
 
     /// Number of particles.
@@ -104,12 +111,17 @@ mod tests {
         let r = Renumbering::by_cell(&x, 1.0, &Periodic::default()).unwrap();
         // Cell 0 holds points 1 and 3, cell 1 holds 0 and 2, each in index order.
         assert_eq!(r.old_of_new, vec![1, 3, 0, 2]);
-        assert_eq!((r.new_index(1), r.new_index(3), r.new_index(0), r.new_index(2)), (0, 1, 2, 3));
+        assert_eq!(
+            (r.new_index(1), r.new_index(3), r.new_index(0), r.new_index(2)),
+            (0, 1, 2, 3)
+        );
         let mut col = x.to_vec();
         r.apply(&mut col);
         assert_eq!(col, vec![x[1], x[3], x[0], x[2]]);
         // Sorted points sort to themselves.
-        assert!(Renumbering::by_cell(&col, 1.0, &Periodic::default()).unwrap().is_identity());
+        assert!(Renumbering::by_cell(&col, 1.0, &Periodic::default())
+            .unwrap()
+            .is_identity());
         assert!(!r.is_identity());
         let mut empty: Vec<f64> = Vec::new();
         r.apply(&mut empty);
@@ -117,8 +129,12 @@ mod tests {
     }
 
     #[test]
-    #[should_panic(expected = "appears twice")]
-    fn a_repeated_index_is_not_a_renumbering() {
-        let _ = Renumbering::from_order(vec![0, 2, 2]);
+    fn only_a_permutation_is_a_renumbering() {
+        for bad in [vec![0, 2, 2], vec![0, 3, 1]] {
+            let e = Renumbering::from_order(bad).unwrap_err();
+            assert!(e.to_string().contains("index"), "{e}");
+        }
+        let r = Renumbering::from_order(vec![2, 0, 1]).unwrap();
+        assert_eq!((r.new_index(2), r.old_index(2)), (0, 1));
     }
 }

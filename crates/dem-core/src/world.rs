@@ -346,7 +346,10 @@ impl<D: Dim> World<D> {
         } else {
             p.id.len() != n
                 || p.index_of.len() != n
-                || p.id.iter().enumerate().any(|(i, &id)| p.index_of.get(id as usize) != Some(&(i as u32)))
+                || p.id
+                    .iter()
+                    .enumerate()
+                    .any(|(i, &id)| p.index_of.get(id as usize) != Some(&(i as u32)))
         };
         if ids_bad {
             return Err(InputError::InvalidShape {
@@ -501,6 +504,12 @@ impl<D: Dim> World<D> {
         self.config.local_damping = check_damping(alpha)?;
         self.integrator_ready = false;
         Ok(())
+    }
+
+    /// Sorts the particles into cell order every `every` steps from now on (0: never; see
+    /// [`WorldConfig::sort_every`]).
+    pub fn set_sort_every(&mut self, every: u64) {
+        self.config.sort_every = every;
     }
 
     /// Chooses the integrator. Takes effect at the next step.
@@ -802,7 +811,25 @@ impl<D: Dim> World<D> {
         if map.is_identity() {
             return Ok(false);
         }
-        self.particles.renumber(&map);
+        self.renumber(&map, stages)?;
+        Ok(true)
+    }
+
+    /// Moves the particle at index `i` to `map.new_index(i)`, with every particle column, the
+    /// integrator's state and the stages' per-particle data; ids go with their particles.
+    /// Refused, with nothing changed, for a map of another number of particles or when a
+    /// stage cannot follow ([`ForceStage::can_renumber`]).
+    pub fn renumber<S: ForceStage<D>>(&mut self, map: &Renumbering, stages: &mut S) -> Result<(), InputError> {
+        if !stages.can_renumber() {
+            return Err(InputError::CannotRenumber);
+        }
+        if map.len() != self.particles.len() {
+            return Err(InputError::InvalidShape {
+                what: "renumbering",
+                detail: format!("{} indices for {} particles", map.len(), self.particles.len()),
+            });
+        }
+        self.particles.renumber(map);
         map.apply(&mut self.applied_force);
         map.apply(&mut self.applied_moment);
         map.apply(&mut self.forces.force);
@@ -810,8 +837,8 @@ impl<D: Dim> World<D> {
         map.apply(&mut self.previous);
         map.apply(&mut self.accel);
         map.apply(&mut self.angular_accel);
-        stages.renumber(&map);
-        Ok(true)
+        stages.renumber(map);
+        Ok(())
     }
 
     /// Mean and maximum unbalanced-force ratio, as PFC defines them: the mean (and the

@@ -16,12 +16,13 @@
 //! rate grows with the outlet, the law fits every rate within 10%, and C and k fall in the
 //! ranges reported for discs (C of order 1, k between 0 and 4; Janda et al. 2012).
 //!
-//! `cargo run --release --example hopper -- [--out DIR]`
+//! `cargo run --release --example hopper -- [--seed N] [--out DIR]` (`--seed`: the silos'
+//! placement, default 11)
 
 use dem::contact::analytic::beverloo_fit;
 use dem::contact::lab::{Silo, SiloSpec};
 use dem::contact::packing::UniformRadii;
-use dem::core::verify::{linear_fit, out_dir_from_args, Verdict};
+use dem::core::verify::{linear_fit, out_dir_from_args, parsed_flag, Verdict};
 use dem::core::History;
 use std::path::Path;
 use std::time::Instant;
@@ -64,6 +65,7 @@ fn steady_rate(h: &History, total: f64) -> Option<f64> {
 
 fn main() {
     let out = out_dir_from_args().expect("create --out directory");
+    let seed: u64 = parsed_flag("seed", 11).expect("--seed N");
     let start = Instant::now();
 
     // Part 1: the lecture's hopper.
@@ -138,7 +140,7 @@ fn main() {
             density: 2650.0,
             stiffness: (1e7, 1e7),
             friction: 0.5,
-            seed: 11,
+            seed,
             max_overlap: 0.5,
         };
         let mut silo = Silo::fill(spec).expect("silo filled");

@@ -322,6 +322,8 @@ impl Silo {
         let config = WorldConfig::<D2> {
             gravity: DVec2::new(0.0, -9.81),
             local_damping: 0.7,
+            // The discs are placed at random and flow: keep neighbours near in memory.
+            sort_every: 1000,
             ..WorldConfig::default()
         };
         let world = world_of(config, &placed, spec.density)?;

@@ -38,6 +38,8 @@
 //!   smaller radius.
 //! * Periodic axes ([`Periodic`]): a lower bound and a period (m) per axis; positions stay in
 //!   [lo, lo + L) and separations are minimum images.
+//! * `sort_every` N >= 0: renumber the particles into cell order every N steps (0: never).
+//!   Indices then change; ids ([`Particles::id`]) do not ([`Renumbering`]).
 //!
 //! ## Paying only for what is used
 //!

@@ -122,6 +122,15 @@ impl Simd {
     }
 }
 
+/// The panic of a gather from a column shorter than its indices were checked against, kept
+/// out of line: a message formatted in place would take the indices' address and keep them
+/// in memory, reloaded at every gather.
+#[cold]
+#[inline(never)]
+fn gather_outside(rows: usize, below: usize) -> ! {
+    panic!("a gather from {rows} rows with indices below {below}")
+}
+
 /// Refuses a column too long for gathers: element offsets (up to three per row) are i32.
 #[inline(always)]
 fn check_gather_length(len: usize) {
@@ -344,11 +353,9 @@ impl F64s {
     #[inline(always)]
     fn gather_strided<const STRIDE: u32>(base: *const f64, rows: usize, at: Indices, offset: u32) -> Self {
         assert!(offset < STRIDE);
-        assert!(
-            rows >= at.below,
-            "a gather from {rows} rows with indices below {}",
-            at.below
-        );
+        if rows < at.below {
+            gather_outside(rows, at.below);
+        }
         #[cfg(target_arch = "x86_64")]
         // SAFETY: AVX-512F (a lane value's token made `at`). Every index is below
         // `at.below <= rows`, so each element read lies inside the `rows * STRIDE` f64 at

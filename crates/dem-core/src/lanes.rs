@@ -110,7 +110,9 @@ impl Simd {
                 let second = _mm512_cvtepi64_epi32(_mm512_srli_epi64::<32>(both));
                 let bound = _mm256_set1_epi32(len as i32);
                 let outside = _mm256_cmpge_epu32_mask(first, bound) | _mm256_cmpge_epu32_mask(second, bound);
-                assert!(outside == 0, "lane pairs {pairs:?} outside a column of {len}");
+                if outside != 0 {
+                    pairs_outside(pairs, len);
+                }
                 let checked = |at| Indices { at, below: len };
                 return (checked(first), checked(second));
             }
@@ -122,22 +124,37 @@ impl Simd {
     }
 }
 
-/// The panic of a gather from a column shorter than its indices were checked against, kept
-/// out of line: a message formatted in place would take the indices' address and keep them
-/// in memory, reloaded at every gather.
+// The panics of the checks below are kept out of line: a message formatted in place takes
+// the address of what it names, which then lives in memory and is reloaded at every use
+// (the indices, at every gather).
+
+/// The panic of a gather from a column shorter than its indices were checked against.
 #[cold]
 #[inline(never)]
 fn gather_outside(rows: usize, below: usize) -> ! {
     panic!("a gather from {rows} rows with indices below {below}")
 }
 
+/// The panic of pair indices outside their column.
+#[cold]
+#[inline(never)]
+fn pairs_outside(pairs: &[(u32, u32); LANES], len: usize) -> ! {
+    panic!("lane pairs {pairs:?} outside a column of {len}")
+}
+
+/// The panic of a column too long for gathers.
+#[cold]
+#[inline(never)]
+fn too_long(len: usize) -> ! {
+    panic!("a column of {len} is too long for lane gathers")
+}
+
 /// Refuses a column too long for gathers: element offsets (up to three per row) are i32.
 #[inline(always)]
 fn check_gather_length(len: usize) {
-    assert!(
-        len <= (i32::MAX / 3) as usize,
-        "a column of {len} is too long for lane gathers"
-    );
+    if len > (i32::MAX / 3) as usize {
+        too_long(len);
+    }
 }
 
 /// One f64 per lane.

@@ -14,7 +14,9 @@
 //!
 //! Blocks touch disjoint particles in both phases, so they run on rayon's threads (feature
 //! `parallel`) without locks, and every particle's sum is taken in the same order whatever the
-//! thread count: results are bit-identical on 1, 2 or more threads. Energy sums are per block,
+//! thread count: results are bit-identical on 1, 2 or more threads. (On one thread a block's
+//! phase 2 runs right after its phase 1, while its particles are in cache: crossing pairs
+//! start in earlier blocks only, so the terms and their order are the same.) Energy sums are per block,
 //! added in block order. With particles in spatial order (as a lattice, or after sorting by
 //! cell) few pairs cross.
 //!
@@ -154,7 +156,6 @@ impl Blocks {
     }
 
     /// The entries of `ends_at` in block `b`.
-    #[cfg(any(feature = "parallel", test))]
     fn ends_of(&self, b: usize) -> std::ops::Range<usize> {
         self.ends_start[b]..self.ends_start[b + 1]
     }
@@ -541,31 +542,31 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         }
     }
 
-    /// Evaluates every pair of `table` (indexed by `blocks`) and adds the forces and moments
-    /// to `out`, block by block, on rayon's threads when there are several. `deferred` is
-    /// scratch for the crossing pairs' moments.
-    pub fn run<const PERIODIC: bool, const TRACK: bool>(
-        &self,
-        table: &mut ContactTable<L::State, D::Vector>,
-        blocks: &Blocks,
-        deferred: &mut Vec<D::Angular>,
-        out: &mut ForceBuffers<D>,
-        energy: &mut StageEnergy,
-    ) -> Result<(), StepError> {
-        deferred.resize(if self.rotation { blocks.crossing.len() } else { 0 }, D::Angular::ZERO);
-        let count = blocks.count();
+    /// The columns of blocks `range`, one block after another: `table`, `deferred` and `out`
+    /// cut at the blocks' bounds.
+    fn block_columns<'t>(
+        blocks: &'t Blocks,
+        range: std::ops::Range<usize>,
+        table: &'t mut ContactTable<L::State, D::Vector>,
+        deferred: &'t mut [D::Angular],
+        out: &'t mut ForceBuffers<D>,
+    ) -> impl Iterator<Item = BlockColumns<'t, D, L::State>> {
+        let (b0, size) = (range.start, blocks.size);
+        let (k0, c0) = (blocks.pair_start[b0], blocks.crossing_start[b0]);
         let (mut pairs, mut state, mut touching, mut force) = (
-            &table.pairs[..],
-            &mut table.state[..],
-            &mut table.touching[..],
-            &mut table.force[..],
+            &table.pairs[k0..],
+            &mut table.state[k0..],
+            &mut table.touching[k0..],
+            &mut table.force[k0..],
         );
-        let (mut def, mut of, mut om) = (&mut deferred[..], &mut out.force[..], &mut out.moment[..]);
-        let mut columns = (0..count).map(move |b| {
+        let mut def = cut(deferred, c0).1;
+        let n = out.force.len();
+        let mut of = &mut out.force[(b0 * size).min(n)..];
+        let mut om = cut(&mut out.moment, b0 * size).1;
+        range.map(move |b| {
             let np = blocks.pair_start[b + 1] - blocks.pair_start[b];
             let nc = blocks.crossing_start[b + 1] - blocks.crossing_start[b];
-            let first = b * blocks.size;
-            let nn = of.len().min(blocks.size);
+            let nn = of.len().min(size);
             let (p, rest) = pairs.split_at(np);
             pairs = rest;
             let (s, rest) = std::mem::take(&mut state).split_at_mut(np);
@@ -581,7 +582,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             let (m, rest) = cut(std::mem::take(&mut om), nn);
             om = rest;
             BlockColumns::<D, L::State> {
-                first,
+                first: b * size,
                 pairs: p,
                 state: s,
                 touching: t,
@@ -590,11 +591,31 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 out_force: o,
                 out_moment: m,
             }
-        });
+        })
+    }
+
+    /// Evaluates every pair of `table` (indexed by `blocks`) and adds the forces and moments
+    /// to `out`, block by block, on rayon's threads when there are several. `deferred` is
+    /// scratch for the crossing pairs' moments.
+    ///
+    /// On one thread each block's crossing pairs are added (phase 2) right after its own
+    /// (phase 1), while its particles are in cache: the crossing pairs ending in a block all
+    /// start in earlier blocks, so every particle receives the same terms in the same order
+    /// as when all of phase 1 runs first.
+    pub fn run<const PERIODIC: bool, const TRACK: bool>(
+        &self,
+        table: &mut ContactTable<L::State, D::Vector>,
+        blocks: &Blocks,
+        deferred: &mut Vec<D::Angular>,
+        out: &mut ForceBuffers<D>,
+        energy: &mut StageEnergy,
+    ) -> Result<(), StepError> {
+        deferred.resize(if self.rotation { blocks.crossing.len() } else { 0 }, D::Angular::ZERO);
+        let (count, size) = (blocks.count(), blocks.size);
         #[cfg(feature = "parallel")]
         if count > 1 && rayon::current_num_threads() > 1 {
             use rayon::prelude::*;
-            let columns: Vec<_> = columns.collect();
+            let columns: Vec<_> = Self::block_columns(blocks, 0..count, table, &mut deferred[..], out).collect();
             let parts: Vec<Result<StageEnergy, StepError>> = columns
                 .into_par_iter()
                 .map(|c| self.block_pairs::<PERIODIC, TRACK>(c))
@@ -602,7 +623,6 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             for part in parts {
                 add_energy(energy, &part?);
             }
-            let size = blocks.size;
             let table = (&table.touching[..], &table.force[..]);
             let deferred = &deferred[..];
             if self.rotation {
@@ -618,22 +638,16 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             }
             return Ok(());
         }
-        for c in &mut columns {
+        for b in 0..count {
+            let c = (Self::block_columns(blocks, b..b + 1, table, &mut deferred[..], out).next()).expect("one block");
             add_energy(energy, &self.block_pairs::<PERIODIC, TRACK>(c)?);
-        }
-        drop(columns);
-        if !blocks.crossing.is_empty() {
-            let table = (&table.touching[..], &table.force[..]);
-            let moment: &mut [D::Angular] = &mut out.moment;
-            self.crossings(
-                blocks,
-                table,
-                deferred,
-                0..blocks.ends_at.len(),
-                0,
-                &mut out.force,
-                moment,
-            );
+            if blocks.ends_of(b).is_empty() {
+                continue;
+            }
+            let first = b * size;
+            let (f, m) = (&mut out.force[first..], cut(&mut out.moment, first).1);
+            let ends = blocks.ends_of(b);
+            self.crossings(blocks, (&table.touching, &table.force), deferred, ends, first, f, m);
         }
         Ok(())
     }

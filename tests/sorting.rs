@@ -1,7 +1,7 @@
 //! Sorting particles into cell order moves every state with its particle: after a sort, each
 //! particle (found by its id) has the bits it had, every contact keeps its shear force (turned
 //! around where the pair's order reversed), and the run goes on as the unsorted twin's, to
-//! rounding.
+//! rounding. Anchor springs follow too, and a renumbering of the wrong length is refused.
 
 use dem::contact::packing::{random_placement, BoxRegion, UniformRadii};
 use dem::prelude::*;
@@ -145,4 +145,39 @@ fn sorting_every_few_steps_keeps_the_ids_and_new_particles_get_the_next() {
     assert_eq!(p.index_of(n + 1), None);
     sim.world.check_consistency().unwrap();
     sim.run(30).unwrap();
+}
+
+#[test]
+fn springs_follow_a_renumbering_and_a_wrong_map_is_refused() {
+    let mut world = World::new(WorldConfig::<D2>::default()).unwrap();
+    world
+        .add_particles((0..3).map(|k| ParticleDesc::new(DVec2::new(k as f64, 0.0), 0.1, 1.0)))
+        .unwrap();
+    let mut springs = AnchorSprings::new();
+    let spring = AnchorSpring {
+        particle: 2,
+        anchor: DVec2::new(2.0, 0.5),
+        stiffness: 100.0,
+    };
+    springs.add(spring, world.particles()).unwrap();
+    let mut sim = Simulation::new(world, springs);
+    let mut twin = sim.clone();
+    let before = sim.world.particles().clone();
+    let wrong = dem::core::Renumbering::from_order(vec![1, 0]).unwrap();
+    assert!(matches!(
+        sim.world.renumber(&wrong, &mut sim.stages),
+        Err(InputError::InvalidShape { .. })
+    ));
+    assert_eq!(sim.world.particles(), &before);
+    // Reverse the order: the sprung particle (id 2) moves to index 0, and so does its spring.
+    let reverse = dem::core::Renumbering::from_order(vec![2, 1, 0]).unwrap();
+    sim.world.renumber(&reverse, &mut sim.stages).unwrap();
+    assert_eq!(sim.stages.springs()[0].particle, 0);
+    sim.run(20).unwrap();
+    twin.run(20).unwrap();
+    let (p, q) = (sim.world.particles(), twin.world.particles());
+    for i in 0..3 {
+        assert_eq!(p.position()[i], q.position()[p.id(i)]);
+    }
+    assert!(q.position()[2].y > 0.0, "the spring pulled its particle up");
 }

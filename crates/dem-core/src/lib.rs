@@ -49,7 +49,8 @@
 //! enter a disc's or sphere's forces); `local_damping = 0` and no applied forces select the
 //! integrator's plain vector path; applied-force columns exist only once a force is applied;
 //! the energy ledger (`track_energy`) and periodicity ([`Periodic`]) are compile-time branches
-//! of the integrator and of the contact kernel; stages a scene does not hold (walls, bonds)
+//! of the integrator and of the contact kernel; particle ids are columns only once the
+//! particles have been renumbered ([`Renumbering`]); stages a scene does not hold (walls, bonds)
 //! cost nothing because the stage set is a generic tuple resolved at build time.
 //!
 //! ## Threads and vector lanes

@@ -16,8 +16,8 @@
 //! `parallel`) without locks, and every particle's sum is taken in the same order whatever the
 //! thread count: results are bit-identical on 1, 2 or more threads. (On one thread a block's
 //! phase 2 runs right after its phase 1, while its particles are in cache: crossing pairs
-//! start in earlier blocks only, so the terms and their order are the same.) Energy sums are per block,
-//! added in block order. With particles in spatial order (as a lattice, or after sorting by
+//! start in earlier blocks only, so the terms and their order are the same.) Energy sums are
+//! per block, added in block order. With particles in spatial order (as a lattice, or after sorting by
 //! cell) few pairs cross.
 //!
 //! In phase 1, with a lane token ([`dem_core::lanes`], AVX-512), the geometry and the law of
@@ -560,8 +560,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             &mut table.force[k0..],
         );
         let mut def = cut(deferred, c0).1;
-        let n = out.force.len();
-        let mut of = &mut out.force[(b0 * size).min(n)..];
+        let mut of = &mut out.force[b0 * size..];
         let mut om = cut(&mut out.moment, b0 * size).1;
         range.map(move |b| {
             let np = blocks.pair_start[b + 1] - blocks.pair_start[b];
@@ -641,9 +640,6 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         for b in 0..count {
             let c = (Self::block_columns(blocks, b..b + 1, table, &mut deferred[..], out).next()).expect("one block");
             add_energy(energy, &self.block_pairs::<PERIODIC, TRACK>(c)?);
-            if blocks.ends_of(b).is_empty() {
-                continue;
-            }
             let first = b * size;
             let (f, m) = (&mut out.force[first..], cut(&mut out.moment, first).1);
             let ends = blocks.ends_of(b);

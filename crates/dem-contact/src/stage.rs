@@ -645,7 +645,6 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
         );
         self.wall_contacts
             .renumber(|(w, i)| ((w, map.new_index(i)), false), |_, _| {});
-        self.blocks.built_for = None;
     }
 
     fn check_consistency(&self, p: &Particles<D>) -> Result<(), InputError> {

@@ -496,12 +496,15 @@ fn leapfrog_lanes_body<D: Dim>(t: Simd, c: PassColumns<'_, D>, prm: &PassParams<
             let xk = x.component(k);
             outside = outside | xk.lt(t.splat(lo[k])) | xk.ge(t.splat(hi[k]));
         }
-        if outside.any() {
+        let x = if outside.any() {
             for i in at..at + LANES {
                 wrap_one(&prm.periodic, &mut c.position[i], None);
             }
-        }
-        guard = guard + a + v + V::<D>::load(t, c.position, at);
+            V::<D>::load(t, c.position, at)
+        } else {
+            x
+        };
+        guard = guard + a + v + x;
         if !prm.rotation {
             continue;
         }

@@ -82,10 +82,9 @@ impl Simd {
     #[inline(always)]
     pub fn indices(self, at: [u32; LANES], len: usize) -> Indices {
         check_gather_length(len);
-        assert!(
-            at.iter().all(|&i| (i as usize) < len),
-            "lane indices {at:?} outside a column of {len}"
-        );
+        if at.iter().any(|&i| i as usize >= len) {
+            outside(&at, len);
+        }
         #[cfg(target_arch = "x86_64")]
         // SAFETY: AVX-512F (the token); the load reads the 8 values of `at`.
         let at = unsafe { _mm256_loadu_si256(at.as_ptr().cast()) };
@@ -111,7 +110,7 @@ impl Simd {
                 let bound = _mm256_set1_epi32(len as i32);
                 let outside = _mm256_cmpge_epu32_mask(first, bound) | _mm256_cmpge_epu32_mask(second, bound);
                 if outside != 0 {
-                    pairs_outside(pairs, len);
+                    self::outside(pairs, len);
                 }
                 let checked = |at| Indices { at, below: len };
                 return (checked(first), checked(second));
@@ -135,11 +134,11 @@ fn gather_outside(rows: usize, below: usize) -> ! {
     panic!("a gather from {rows} rows with indices below {below}")
 }
 
-/// The panic of pair indices outside their column.
+/// The panic of lane indices (or pairs of them) outside their column.
 #[cold]
 #[inline(never)]
-fn pairs_outside(pairs: &[(u32, u32); LANES], len: usize) -> ! {
-    panic!("lane pairs {pairs:?} outside a column of {len}")
+fn outside(indices: &dyn fmt::Debug, len: usize) -> ! {
+    panic!("lane indices {indices:?} outside a column of {len}")
 }
 
 /// The panic of a column too long for gathers.

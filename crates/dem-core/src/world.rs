@@ -811,7 +811,7 @@ impl<D: Dim> World<D> {
         if map.is_identity() {
             return Ok(false);
         }
-        self.renumber(&map, stages)?;
+        self.move_particles(&map, stages);
         Ok(true)
     }
 
@@ -829,6 +829,12 @@ impl<D: Dim> World<D> {
                 detail: format!("{} indices for {} particles", map.len(), self.particles.len()),
             });
         }
+        self.move_particles(map, stages);
+        Ok(())
+    }
+
+    /// [`World::renumber`] after its checks.
+    fn move_particles<S: ForceStage<D>>(&mut self, map: &Renumbering, stages: &mut S) {
         self.particles.renumber(map);
         map.apply(&mut self.applied_force);
         map.apply(&mut self.applied_moment);
@@ -838,7 +844,6 @@ impl<D: Dim> World<D> {
         map.apply(&mut self.accel);
         map.apply(&mut self.angular_accel);
         stages.renumber(map);
-        Ok(())
     }
 
     /// Mean and maximum unbalanced-force ratio, as PFC defines them: the mean (and the

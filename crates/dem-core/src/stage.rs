@@ -132,7 +132,7 @@ pub trait ForceStage<D: Dim> {
         false
     }
 
-    /// Moves every per-particle index the stage keeps (pairs, reference positions, ...) to
+    /// Moves every per-particle index the stage keeps (contact pairs, sprung particles, ...) to
     /// the particles' new indices, keeping every state. Called only when
     /// [`ForceStage::can_renumber`] says yes, before the next evaluation.
     fn renumber(&mut self, map: &Renumbering) {

@@ -259,6 +259,14 @@ struct BlockColumns<'t, D: Dim, S> {
     out_moment: &'t mut [D::Angular],
 }
 
+impl<D: Dim, S> BlockColumns<'_, D, S> {
+    /// Sets the block's particles' force and moment sums to zero.
+    fn zero_sums(&mut self) {
+        D::Vector::fill_zero(self.out_force);
+        D::Angular::fill_zero(self.out_moment);
+    }
+}
+
 /// Splits `s` at `mid`, an empty slice giving two empty ones.
 fn cut<T>(s: &mut [T], mid: usize) -> (&mut [T], &mut [T]) {
     if s.is_empty() {
@@ -594,8 +602,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     }
 
     /// Evaluates every pair of `table` (indexed by `blocks`) and adds the forces and moments
-    /// to `out`, block by block, on rayon's threads when there are several. `deferred` is
-    /// scratch for the crossing pairs' moments.
+    /// to `out`, block by block, on rayon's threads when there are several; with `zero`, each
+    /// block first sets its particles' sums to zero. `deferred` is scratch for the crossing
+    /// pairs' moments.
     ///
     /// On one thread each block's crossing pairs are added (phase 2) right after its own
     /// (phase 1), while its particles are in cache: the crossing pairs ending in a block all
@@ -607,6 +616,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         blocks: &Blocks,
         deferred: &mut Vec<D::Angular>,
         out: &mut ForceBuffers<D>,
+        zero: bool,
         energy: &mut StageEnergy,
     ) -> Result<(), StepError> {
         deferred.resize(if self.rotation { blocks.crossing.len() } else { 0 }, D::Angular::ZERO);
@@ -617,7 +627,12 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             let columns: Vec<_> = Self::block_columns(blocks, 0..count, table, &mut deferred[..], out).collect();
             let parts: Vec<Result<StageEnergy, StepError>> = columns
                 .into_par_iter()
-                .map(|c| self.block_pairs::<PERIODIC, TRACK>(c))
+                .map(|mut c| {
+                    if zero {
+                        c.zero_sums();
+                    }
+                    self.block_pairs::<PERIODIC, TRACK>(c)
+                })
                 .collect();
             for part in parts {
                 add_energy(energy, &part?);
@@ -638,7 +653,11 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             return Ok(());
         }
         for b in 0..count {
-            let c = (Self::block_columns(blocks, b..b + 1, table, &mut deferred[..], out).next()).expect("one block");
+            let mut c =
+                (Self::block_columns(blocks, b..b + 1, table, &mut deferred[..], out).next()).expect("one block");
+            if zero {
+                c.zero_sums();
+            }
             add_energy(energy, &self.block_pairs::<PERIODIC, TRACK>(c)?);
             let first = b * size;
             let (f, m) = (&mut out.force[first..], cut(&mut out.moment, first).1);

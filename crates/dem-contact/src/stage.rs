@@ -408,7 +408,15 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
         if self.blocks.built_for != Some(build) {
             self.blocks.build(&table.pairs, p.len(), build.0);
         }
-        run!(run, table, &self.blocks, &mut self.deferred, out, energy)
+        run!(
+            run,
+            table,
+            &self.blocks,
+            &mut self.deferred,
+            out,
+            ctx.zero_forces,
+            energy
+        )
     }
 
     /// Contacts found by testing every pair and every wall against every particle: the
@@ -621,6 +629,12 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
         let pairs = self.particle_contacts.contact_forces().map(|(_, f)| 2.0 * f.norm());
         let walls = self.wall_contacts.contact_forces().map(|(_, f)| f.norm());
         pairs.chain(walls).sum()
+    }
+
+    /// Yes: the kernel's blocks cover every particle, and each zeroes its particles' sums
+    /// just before its pairs add to them.
+    fn zeroes_forces(&self) -> bool {
+        true
     }
 
     fn can_renumber(&self) -> bool {

@@ -37,6 +37,7 @@ pub trait Vector:
     + AddAssign
     + SubAssign
     + MaybeSerde
+    + bytemuck::Pod
 {
     /// Lanes of this quantity, for kernels that evaluate [`lanes::LANES`] contacts at once.
     type Lanes: lanes::Lanes<Scalar = Self>;
@@ -44,6 +45,12 @@ pub trait Vector:
     const N: usize;
     /// The zero vector.
     const ZERO: Self;
+    /// Sets every entry of `s` to [`Vector::ZERO`], as one byte fill (components are f64,
+    /// whose zero is all-zero bits): a memset, which on large buffers writes whole cache
+    /// lines without reading them first.
+    fn fill_zero(s: &mut [Self]) {
+        bytemuck::cast_slice_mut::<Self, u8>(s).fill(0);
+    }
     /// Scalar product.
     fn dot(self, other: Self) -> f64;
     /// Component `i` (`i < N`).

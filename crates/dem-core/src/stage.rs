@@ -6,13 +6,14 @@
 //! Stages compose as tuples: `(contacts, springs)` is a stage, and `()` is the stage that does
 //! nothing.
 
-use crate::dim::Dim;
+use crate::dim::{Dim, Vector};
 use crate::error::StepError;
 use crate::particles::Particles;
 use crate::renumber::Renumbering;
 
-/// Force and moment accumulators, one entry per particle. Zeroed by the cycle before the stages
-/// run. `moment` is empty when the scene has no rotation.
+/// Force and moment accumulators, one entry per particle, zero before the stages add to them:
+/// the cycle zeroes them, unless the first stage does it itself as it goes
+/// ([`ForceStage::zeroes_forces`]). `moment` is empty when the scene has no rotation.
 #[derive(Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(bound = ""))]
@@ -24,22 +25,23 @@ pub struct ForceBuffers<D: Dim> {
 }
 
 impl<D: Dim> ForceBuffers<D> {
-    pub(crate) fn reset(&mut self, n: usize, rotation: bool) {
+    /// Sizes the buffers for `n` particles and zeroes them, unless `zero` is false (the first
+    /// stage then zeroes them itself).
+    pub(crate) fn reset(&mut self, n: usize, rotation: bool, zero: bool) {
         self.force.resize(n, D::Vector::default());
         self.moment.resize(if rotation { n } else { 0 }, D::Angular::default());
+        if !zero {
+            return;
+        }
         #[cfg(feature = "parallel")]
         if rayon::current_num_threads() > 1 && n >= 65536 {
             use rayon::prelude::*;
-            self.force
-                .par_chunks_mut(4096)
-                .for_each(|c| c.fill(D::Vector::default()));
-            self.moment
-                .par_chunks_mut(4096)
-                .for_each(|c| c.fill(D::Angular::default()));
+            self.force.par_chunks_mut(4096).for_each(D::Vector::fill_zero);
+            self.moment.par_chunks_mut(4096).for_each(D::Angular::fill_zero);
             return;
         }
-        self.force.fill(D::Vector::default());
-        self.moment.fill(D::Angular::default());
+        D::Vector::fill_zero(&mut self.force);
+        D::Angular::fill_zero(&mut self.moment);
     }
 }
 
@@ -65,6 +67,11 @@ pub struct StageContext<'a, D: Dim> {
     /// The lane token when stages may use vector instructions
     /// ([`crate::WorldConfig::vector_lanes`] and a CPU that has them).
     pub lanes: Option<crate::lanes::Simd>,
+    /// True when the force buffers still hold the last evaluation's values and this stage
+    /// must overwrite them: set every entry (forces, and moments when `rotation`) to zero
+    /// before adding to it. Only the first stage of a cycle can see true, and only when it
+    /// says it zeroes ([`ForceStage::zeroes_forces`]).
+    pub zero_forces: bool,
 }
 
 /// The energy account of a stage (J; 2D: per unit thickness).
@@ -95,7 +102,8 @@ impl std::ops::Add for StageEnergy {
 
 /// A source of forces in the calculation cycle.
 pub trait ForceStage<D: Dim> {
-    /// Adds this stage's forces (and moments, when `ctx.rotation`) at the current state.
+    /// Adds this stage's forces (and moments, when `ctx.rotation`) at the current state; when
+    /// `ctx.zero_forces`, zeroes the buffers first.
     fn accumulate(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError>;
 
     /// Adds the stiffness this stage puts on each particle: translational (N/m) and rotational
@@ -125,6 +133,15 @@ pub trait ForceStage<D: Dim> {
         Ok(())
     }
 
+    /// Whether the stage, when it comes first, zeroes the force buffers itself
+    /// ([`StageContext::zero_forces`]): a stage that writes every particle's entries anyway
+    /// can zero each just before, while it is in cache, and spare the cycle a pass over the
+    /// buffers (and, on several threads, a parallel region). The default says no: the cycle
+    /// zeroes them.
+    fn zeroes_forces(&self) -> bool {
+        false
+    }
+
     /// Whether the stage follows a renumbering of the particles ([`ForceStage::renumber`]).
     /// The default says no, so a stage written before sorting existed is never handed
     /// indices it does not expect: the world refuses to sort with it.
@@ -152,11 +169,19 @@ impl<D: Dim> ForceStage<D> for () {
 macro_rules! tuple_stage {
     ($($name:ident),+) => {
         impl<D: Dim, $($name: ForceStage<D>),+> ForceStage<D> for ($($name,)+) {
-            #[allow(non_snake_case)]
+            /// The members in order; only the first may be asked to zero the buffers.
+            #[allow(non_snake_case, unused_assignments)]
             fn accumulate(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
                 let ($($name,)+) = self;
-                $($name.accumulate(ctx, out)?;)+
+                let mut ctx = *ctx;
+                $(
+                    $name.accumulate(&ctx, out)?;
+                    ctx.zero_forces = false;
+                )+
                 Ok(())
+            }
+            fn zeroes_forces(&self) -> bool {
+                self.0.zeroes_forces()
             }
             #[allow(non_snake_case)]
             fn add_stiffness(&mut self, p: &Particles<D>, kt: &mut [f64], kr: &mut [f64]) {
@@ -212,6 +237,9 @@ impl<D: Dim, S: ForceStage<D> + ?Sized> ForceStage<D> for Box<S> {
     }
     fn check_consistency(&self, p: &Particles<D>) -> Result<(), crate::InputError> {
         (**self).check_consistency(p)
+    }
+    fn zeroes_forces(&self) -> bool {
+        (**self).zeroes_forces()
     }
     fn can_renumber(&self) -> bool {
         (**self).can_renumber()

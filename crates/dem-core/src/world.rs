@@ -606,7 +606,8 @@ impl<D: Dim> World<D> {
     }
 
     fn compute_forces<S: ForceStage<D>>(&mut self, stages: &mut S) -> Result<(), StepError> {
-        self.forces.reset(self.particles.len(), self.config.rotation);
+        let own = stages.zeroes_forces();
+        self.forces.reset(self.particles.len(), self.config.rotation, !own);
         let ctx = StageContext {
             particles: &self.particles,
             dt: self.dt,
@@ -616,6 +617,7 @@ impl<D: Dim> World<D> {
             track_energy: self.config.track_energy,
             moved: self.moved,
             lanes: self.lanes(),
+            zero_forces: own,
         };
         let r = stages.accumulate(&ctx, &mut self.forces);
         self.moved = 0.0;

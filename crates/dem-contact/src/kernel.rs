@@ -604,13 +604,16 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     /// Evaluates every pair of `table` (indexed by `blocks`) and adds the forces and moments
     /// to `out`, block by block, on rayon's threads when there are several; with `zero`, each
     /// block first sets its particles' sums to zero. `deferred` is scratch for the crossing
-    /// pairs' moments.
+    /// pairs' moments. `beside` is other work that touches none of these (the wall contacts'
+    /// first pass): it runs alongside phase 2 on several threads, after the pairs on one, and
+    /// not at all when a pair fails; its result is returned.
     ///
     /// On one thread each block's crossing pairs are added (phase 2) right after its own
     /// (phase 1), while its particles are in cache: the crossing pairs ending in a block all
     /// start in earlier blocks, so every particle receives the same terms in the same order
     /// as when all of phase 1 runs first.
-    pub fn run<const PERIODIC: bool, const TRACK: bool>(
+    #[allow(clippy::too_many_arguments)]
+    pub fn run<const PERIODIC: bool, const TRACK: bool, R: Send>(
         &self,
         table: &mut ContactTable<L::State, D::Vector>,
         blocks: &Blocks,
@@ -618,7 +621,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         out: &mut ForceBuffers<D>,
         zero: bool,
         energy: &mut StageEnergy,
-    ) -> Result<(), StepError> {
+        beside: impl FnOnce() -> R + Send,
+    ) -> Result<R, StepError> {
         deferred.resize(if self.rotation { blocks.crossing.len() } else { 0 }, D::Angular::ZERO);
         let (count, size) = (blocks.count(), blocks.size);
         #[cfg(feature = "parallel")]
@@ -639,18 +643,22 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             }
             let table = (&table.touching[..], &table.force[..]);
             let deferred = &deferred[..];
-            if self.rotation {
-                out.force
-                    .par_chunks_mut(size)
-                    .zip(out.moment.par_chunks_mut(size))
-                    .enumerate()
-                    .for_each(|(b, (f, m))| self.crossings(blocks, table, deferred, blocks.ends_of(b), b * size, f, m));
-            } else {
-                out.force.par_chunks_mut(size).enumerate().for_each(|(b, f)| {
-                    self.crossings(blocks, table, deferred, blocks.ends_of(b), b * size, f, &mut [])
-                });
-            }
-            return Ok(());
+            let phase_2 = || {
+                if self.rotation {
+                    out.force
+                        .par_chunks_mut(size)
+                        .zip(out.moment.par_chunks_mut(size))
+                        .enumerate()
+                        .for_each(|(b, (f, m))| {
+                            self.crossings(blocks, table, deferred, blocks.ends_of(b), b * size, f, m)
+                        });
+                } else {
+                    out.force.par_chunks_mut(size).enumerate().for_each(|(b, f)| {
+                        self.crossings(blocks, table, deferred, blocks.ends_of(b), b * size, f, &mut [])
+                    });
+                }
+            };
+            return Ok(rayon::join(phase_2, beside).1);
         }
         for b in 0..count {
             let mut c =
@@ -664,7 +672,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             let ends = blocks.ends_of(b);
             self.crossings(blocks, (&table.touching, &table.force), deferred, ends, first, f, m);
         }
-        Ok(())
+        Ok(beside())
     }
 }
 

@@ -44,6 +44,7 @@ mod pairs;
 mod stage;
 mod table;
 mod wall;
+mod wall_pairs;
 
 pub use boundary::{Boundary, Servo};
 pub use dashpot::Dashpot;

@@ -9,11 +9,12 @@
 //! law with their state; a pair that separates loses its state.
 
 use crate::boundary::{Boundary, Servo};
-use crate::kernel::{book, overlap_error, Blocks, PairKernel};
-use crate::law::{ContactInput, ContactLaw};
+use crate::kernel::{Blocks, PairKernel};
+use crate::law::ContactLaw;
 use crate::pairs::PairTable;
 use crate::table::ContactTable;
 use crate::wall::WallDim;
+use crate::wall_pairs::{add_wall_terms, WallPass, WallTerm};
 use dem_core::grid::CellGrid;
 use dem_core::{
     positive, ForceBuffers, ForceStage, InputError, Particles, Periodic, Renumbering, StageContext, StageEnergy,
@@ -117,6 +118,30 @@ fn largest_of<V: Vector>(a: &[V], b: &[V], f: impl Fn((&V, &V)) -> f64 + Sync + 
     a.iter().zip(b).map(f).fold(0.0, f64::max)
 }
 
+/// The particle-particle contacts of one force evaluation (see [`crate::kernel`]): on
+/// rayon's threads when there are several (feature `parallel`), with the same bits, and
+/// `beside` alongside ([`PairKernel::run`]); the periodicity and the energy account are
+/// compile-time branches of the kernel.
+#[allow(clippy::too_many_arguments)]
+fn particle_pairs<D: dem_core::Dim, L: ContactLaw<D>, R: Send>(
+    kernel: &PairKernel<'_, D, L>,
+    table: &mut ContactTable<L::State, D::Vector>,
+    blocks: &Blocks,
+    deferred: &mut Vec<D::Angular>,
+    ctx: &StageContext<'_, D>,
+    out: &mut ForceBuffers<D>,
+    energy: &mut StageEnergy,
+    beside: impl FnOnce() -> R + Send,
+) -> Result<R, StepError> {
+    let zero = ctx.zero_forces;
+    match (kernel.periodic.is_periodic(), ctx.track_energy) {
+        (false, false) => kernel.run::<false, false, R>(table, blocks, deferred, out, zero, energy, beside),
+        (false, true) => kernel.run::<false, true, R>(table, blocks, deferred, out, zero, energy, beside),
+        (true, false) => kernel.run::<true, false, R>(table, blocks, deferred, out, zero, energy, beside),
+        (true, true) => kernel.run::<true, true, R>(table, blocks, deferred, out, zero, energy, beside),
+    }
+}
+
 /// Particle-particle and particle-wall contacts under one law.
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(bound = ""))]
@@ -141,6 +166,9 @@ pub struct ContactStage<D: WallDim, L: ContactLaw<D>> {
     blocks: Blocks,
     #[cfg_attr(feature = "serde", serde(skip))]
     deferred: Vec<D::Angular>,
+    /// What each wall contact puts on its particle and wall, between the two wall passes.
+    #[cfg_attr(feature = "serde", serde(skip))]
+    wall_terms: Vec<Option<WallTerm<D>>>,
 }
 
 impl<D: WallDim, L: ContactLaw<D> + Clone> Clone for ContactStage<D, L>
@@ -162,6 +190,7 @@ where
             energy: self.energy,
             blocks: self.blocks.clone(),
             deferred: self.deferred.clone(),
+            wall_terms: self.wall_terms.clone(),
         }
     }
 }
@@ -193,6 +222,7 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             energy: StageEnergy::default(),
             blocks: Blocks::default(),
             deferred: Vec::new(),
+            wall_terms: Vec::new(),
         }
     }
 
@@ -377,48 +407,6 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
         Ok(())
     }
 
-    /// The particle-particle contacts of one force evaluation (see [`crate::kernel`]): on
-    /// rayon's threads when there are several (feature `parallel`), with the same bits.
-    fn particle_pairs(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
-        let p = ctx.particles;
-        let kernel = PairKernel {
-            law: &self.law,
-            params: &self.params,
-            settings: &self.settings,
-            particles: p,
-            periodic: *p.periodic(),
-            rotation: ctx.rotation,
-            dt: ctx.dt,
-            step: ctx.step,
-            simd: ctx.lanes,
-        };
-        let (table, energy) = (&mut self.particle_contacts, &mut self.energy);
-        // Periodicity and the energy account are compile-time branches of the kernel.
-        macro_rules! run {
-            ($method:ident, $($arg:expr),*) => {
-                match (p.periodic().is_periodic(), ctx.track_energy) {
-                    (false, false) => kernel.$method::<false, false>($($arg),*),
-                    (false, true) => kernel.$method::<false, true>($($arg),*),
-                    (true, false) => kernel.$method::<true, false>($($arg),*),
-                    (true, true) => kernel.$method::<true, true>($($arg),*),
-                }
-            };
-        }
-        let build = (self.list.rebuilds, p.len());
-        if self.blocks.built_for != Some(build) {
-            self.blocks.build(&table.pairs, p.len(), build.0);
-        }
-        run!(
-            run,
-            table,
-            &self.blocks,
-            &mut self.deferred,
-            out,
-            ctx.zero_forces,
-            energy
-        )
-    }
-
     /// Contacts found by testing every pair and every wall against every particle: the
     /// reference for the neighbour list (touching pairs `(i, j)` and `(wall, i)`).
     pub fn brute_force_contacts(&self, p: &Particles<D>) -> TouchingPairs {
@@ -471,84 +459,49 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
             wall.normal_damping = 0.0;
         }
         self.energy.strain = 0.0;
-        self.particle_pairs(ctx, out)?;
-        let (x, v, w) = (p.position(), p.velocity(), p.angular_velocity());
-        let (r, m, mat) = (p.radius(), p.mass(), p.material());
-        let (rotation, track, dt) = (ctx.rotation, ctx.track_energy, ctx.dt);
-        let frac = self.settings.max_overlap_fraction;
-
-        for k in 0..self.wall_contacts.pairs.len() {
-            let (wi, i) = self.wall_contacts.pairs[k];
-            let (wi, i) = (wi as usize, i as usize);
-            let wall = &self.walls[wi];
-            let touching = wall.nearest(x[i]).filter(|&(dist, _, _)| dist < r[i]);
-            let Some((dist, _, normal)) = touching else {
-                if self.wall_contacts.touching[k] {
-                    self.wall_contacts.touching[k] = false;
-                    self.wall_contacts.state[k] = L::State::default();
-                    self.wall_contacts.force[k] = D::Vector::ZERO;
-                }
-                continue;
-            };
-            let overlap = r[i] - dist;
-            let arm = normal * -(r[i] - 0.5 * overlap);
-            let moving = wall.is_moving();
-            let wall_velocity = if moving {
-                wall.velocity_at(x[i] + arm)
-            } else {
-                D::Vector::ZERO
-            };
-            let mut rel = v[i] - wall_velocity;
-            if rotation {
-                rel += D::spin_velocity(w[i], arm);
-            }
-            if overlap > frac * r[i] {
-                let approach = -rel.dot(normal);
-                return Err(overlap_error(
-                    &self.settings,
-                    ctx.step,
-                    (i, wi),
-                    overlap,
-                    r[i],
-                    approach,
-                    dt,
-                ));
-            }
-            let input = ContactInput {
-                normal,
-                overlap,
-                relative_velocity: rel,
-                effective_radius: r[i],
-                effective_mass: m[i],
-                dt,
-            };
-            let params = self.params.get(wall.material(), mat[i]);
-            let servo = wall.servo().is_some();
-            let pivot = wall.pivot();
-            let res = self.law.force(params, &input, &mut self.wall_contacts.state[k]);
-            self.wall_contacts.touching[k] = true;
-            self.wall_contacts.force[k] = res.force;
-            out.force[i] += res.force;
-            if rotation {
-                out.moment[i] += D::cross(arm, res.force);
-            }
-            let (stiffness, damping) = if servo {
-                (
-                    self.law.stiffness(params, overlap, r[i]).normal,
-                    self.law.normal_damping(params, m[i], overlap, r[i]),
-                )
-            } else {
-                (0.0, 0.0)
-            };
-            let wall = &mut self.walls[wi];
-            wall.force -= res.force;
-            wall.moment -= D::cross(x[i] + arm - pivot, res.force);
-            wall.normal_stiffness += stiffness;
-            wall.normal_damping += damping;
-            if track {
-                book(&mut self.energy, &res);
-            }
+        let build = (self.list.rebuilds, p.len());
+        if self.blocks.built_for != Some(build) {
+            self.blocks.build(&self.particle_contacts.pairs, p.len(), build.0);
         }
+        let kernel = PairKernel {
+            law: &self.law,
+            params: &self.params,
+            settings: &self.settings,
+            particles: p,
+            periodic: *p.periodic(),
+            rotation: ctx.rotation,
+            dt: ctx.dt,
+            step: ctx.step,
+            simd: ctx.lanes,
+        };
+        let walls = WallPass {
+            law: &self.law,
+            params: &self.params,
+            settings: &self.settings,
+        };
+        // The wall contacts' first pass touches nothing the kernel does: it runs alongside.
+        let walls_first_pass = || walls.evaluate(ctx, &self.walls, &mut self.wall_contacts, &mut self.wall_terms);
+        let (table, blocks, deferred) = (&mut self.particle_contacts, &self.blocks, &mut self.deferred);
+        particle_pairs(
+            &kernel,
+            table,
+            blocks,
+            deferred,
+            ctx,
+            out,
+            &mut self.energy,
+            walls_first_pass,
+        )??;
+        let (rotation, track, dt) = (ctx.rotation, ctx.track_energy, ctx.dt);
+        add_wall_terms(
+            &self.wall_contacts.pairs,
+            &self.wall_terms,
+            p.position(),
+            &mut self.walls,
+            (rotation, track),
+            out,
+            &mut self.energy,
+        );
         // Book the walls' work over the step that led here, set the servos, and move the walls
         // to the end of the coming step, where the particles will be.
         let since = self.last_evaluation.map(|t| ctx.time - t);

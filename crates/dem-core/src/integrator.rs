@@ -144,7 +144,7 @@ fn dof<const TRACK: bool>(
 
 /// Particles per chunk of an integration pass: the ledger's sums are taken per chunk and added
 /// in chunk order, whatever the number of threads.
-const CHUNK: usize = 2048;
+pub(crate) const CHUNK: usize = 2048;
 
 impl<'a, D: Dim> PassColumns<'a, D> {
     fn len(&self) -> usize {

@@ -59,6 +59,8 @@
 //! threads (as does dem-contact's kernel). Every sum over particles (the ledger's) is taken
 //! per chunk of fixed size and the chunks are added in order, so results do not depend on
 //! the number of threads, bit for bit. Without the feature the same chunks run in turn.
+//! Through a step with parallel regions the pool's other threads are kept awake, spinning
+//! between regions rather than sleeping (waking a thread costs more than most regions save).
 //!
 //! Where the CPU has AVX-512, the integration pass (its plain leapfrog path) and dem-contact's
 //! pair kernel work on eight particles or pairs per instruction ([`lanes`]); every lane is
@@ -66,6 +68,8 @@
 //! as one by one. [`WorldConfig::vector_lanes`] turns the lanes off, to check that.
 
 pub mod analytic;
+#[cfg(feature = "parallel")]
+mod awake;
 mod dim;
 pub mod energy;
 mod error;

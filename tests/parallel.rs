@@ -4,7 +4,7 @@
 //! bit, at every checkpoint: positions, velocities, spins, orientations, contact states and
 //! forces, wall loads and the energy ledger (compared as restart bytes, which hold all of
 //! them). The particles are sorted into cell order every 50 steps, so the renumbering is held
-//! to the same rule.
+//! to the same rule. Two worlds stepped side by side in one pool keep their bits too.
 #![cfg(all(feature = "parallel", feature = "serde"))]
 
 use dem::contact::packing::{random_placement, BoxRegion, UniformRadii};
@@ -189,4 +189,30 @@ fn vector_lanes_and_one_by_one_give_the_same_bits_2d() {
             ..NO_LEDGER
         },
     );
+}
+
+/// Worlds stepped side by side in one pool (a parameter sweep) each give the bits they give
+/// alone: steps nested in the pool's jobs, each keeping the other thread awake through its
+/// own regions, neither hold each other up nor change a result.
+#[test]
+fn worlds_stepped_side_by_side_in_one_pool_give_their_own_bits() {
+    let steps = |sim: &mut Simulation<_, _>| {
+        for _ in 0..60 {
+            sim.step().unwrap();
+        }
+        dem::restart::save(&*sim).unwrap()
+    };
+    let alone = with_threads(2, || {
+        let a = steps(&mut scene::<D3>(6000, 16.0, TWO));
+        let b = steps(&mut scene::<D3>(5200, 15.0, TWO));
+        (a, b)
+    })
+    .unwrap();
+    let together = with_threads(2, || {
+        let (mut a, mut b) = (scene::<D3>(6000, 16.0, TWO), scene::<D3>(5200, 15.0, TWO));
+        rayon::join(|| steps(&mut a), || steps(&mut b))
+    })
+    .unwrap();
+    assert!(alone.0 == together.0 && alone.1 == together.1);
+    assert!(alone.0 != alone.1, "two different scenes");
 }

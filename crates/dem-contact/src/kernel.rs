@@ -505,11 +505,16 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         self.block_lanes::<PERIODIC, TRACK>(t, c)
     }
 
-    /// Phase 1 for one block: in lanes when the kernel has the token, else pair by pair.
+    /// Phase 1 for one block (with `zero`, its sums set to zero first): in lanes when the
+    /// kernel has the token, else pair by pair.
     fn block_pairs<const PERIODIC: bool, const TRACK: bool>(
         &self,
-        c: BlockColumns<'_, D, L::State>,
+        mut c: BlockColumns<'_, D, L::State>,
+        zero: bool,
     ) -> Result<StageEnergy, StepError> {
+        if zero {
+            c.zero_sums();
+        }
         match self.simd {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the token exists only when the CPU has AVX-512F and VL.
@@ -631,12 +636,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             let columns: Vec<_> = Self::block_columns(blocks, 0..count, table, &mut deferred[..], out).collect();
             let parts: Vec<Result<StageEnergy, StepError>> = columns
                 .into_par_iter()
-                .map(|mut c| {
-                    if zero {
-                        c.zero_sums();
-                    }
-                    self.block_pairs::<PERIODIC, TRACK>(c)
-                })
+                .map(|c| self.block_pairs::<PERIODIC, TRACK>(c, zero))
                 .collect();
             for part in parts {
                 add_energy(energy, &part?);
@@ -661,12 +661,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             return Ok(rayon::join(phase_2, beside).1);
         }
         for b in 0..count {
-            let mut c =
-                (Self::block_columns(blocks, b..b + 1, table, &mut deferred[..], out).next()).expect("one block");
-            if zero {
-                c.zero_sums();
-            }
-            add_energy(energy, &self.block_pairs::<PERIODIC, TRACK>(c)?);
+            let c = (Self::block_columns(blocks, b..b + 1, table, &mut deferred[..], out).next()).expect("one block");
+            add_energy(energy, &self.block_pairs::<PERIODIC, TRACK>(c, zero)?);
             let first = b * size;
             let (f, m) = (&mut out.force[first..], cut(&mut out.moment, first).1);
             let ends = blocks.ends_of(b);

@@ -84,9 +84,11 @@ mod tests {
         }
     }
 
-    /// A liveness test: awake threads take the regions' work and never hold up the step,
-    /// when the stepping thread is a worker (also while its pool is busy elsewhere) and when
-    /// it is not.
+    /// A liveness test (it hangs rather than fails if a waking task holds up a step): awake
+    /// threads take the regions' work, when the stepping thread is a worker (also while the
+    /// other thread is busy with a job of its own) and when it is not. It cannot force the
+    /// interleaving in which the stepping thread picks up its own waking task, which the
+    /// check in `start` guards against.
     #[test]
     fn awake_threads_never_hold_up_the_step() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();

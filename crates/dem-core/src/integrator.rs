@@ -144,7 +144,13 @@ fn dof<const TRACK: bool>(
 
 /// Particles per chunk of an integration pass: the ledger's sums are taken per chunk and added
 /// in chunk order, whatever the number of threads.
-pub(crate) const CHUNK: usize = 2048;
+const CHUNK: usize = 2048;
+
+/// Whether a pass over `n` particles runs its chunks on several threads (when there are).
+#[cfg(feature = "parallel")]
+pub(crate) fn runs_in_parallel(n: usize) -> bool {
+    n >= 2 * CHUNK
+}
 
 impl<'a, D: Dim> PassColumns<'a, D> {
     fn len(&self) -> usize {
@@ -264,7 +270,7 @@ pub(crate) fn integrate<D: Dim, const TRACK: bool>(
 ) -> Result<StepSums, StepError> {
     let mut total = StepSums::default();
     #[cfg(feature = "parallel")]
-    if rayon::current_num_threads() > 1 && c.len() >= 2 * CHUNK {
+    if rayon::current_num_threads() > 1 && runs_in_parallel(c.len()) {
         use rayon::prelude::*;
         let chunks: Vec<(usize, PassColumns<'_, D>)> = c.chunks().collect();
         let parts: Vec<Result<StepSums, StepError>> = chunks

@@ -782,9 +782,8 @@ impl<D: Dim> World<D> {
         if let Some(step) = self.poisoned {
             return Err(StepError::Poisoned { step });
         }
-        // The integration (and the stages' loops) run in parallel from two chunks on.
         #[cfg(feature = "parallel")]
-        let _awake = crate::awake::Awake::start(self.particles.len() >= 2 * crate::integrator::CHUNK);
+        let _awake = crate::awake::Awake::start(crate::integrator::runs_in_parallel(self.particles.len()));
         let every = self.config.sort_every;
         if every > 0 && self.step.is_multiple_of(every) {
             self.sort_particles(stages)?;

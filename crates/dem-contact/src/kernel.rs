@@ -699,7 +699,7 @@ fn book_terms(energy: &mut StageEnergy, strain: f64, friction: f64, viscous: f64
 
 /// A pair that has come apart: no longer touching, a new contact's state, no force.
 #[inline(always)]
-fn separate<S: Default, V: Vector>(state: &mut S, touching: &mut bool, force: &mut V) {
+pub(crate) fn separate<S: Default, V: Vector>(state: &mut S, touching: &mut bool, force: &mut V) {
     if *touching {
         *touching = false;
         *state = S::default();

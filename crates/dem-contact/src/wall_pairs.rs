@@ -9,7 +9,7 @@
 //!    is its pair terms, then its wall terms in wall order, whatever the thread count.
 
 use crate::boundary::Boundary;
-use crate::kernel::{book, overlap_error};
+use crate::kernel::{book, overlap_error, separate};
 use crate::law::{ContactInput, ContactLaw, ContactOutput};
 use crate::pairs::PairTable;
 use crate::stage::ContactSettings;
@@ -56,11 +56,7 @@ impl<D: WallDim, L: ContactLaw<D>> WallPass<'_, D, L> {
             let (wall, i) = (&walls[wi as usize], i as usize);
             let touching = wall.nearest(x[i]).filter(|&(dist, _, _)| dist < r[i]);
             let Some((dist, _, normal)) = touching else {
-                if table.touching[k] {
-                    table.touching[k] = false;
-                    table.state[k] = L::State::default();
-                    table.force[k] = D::Vector::ZERO;
-                }
+                separate(&mut table.state[k], &mut table.touching[k], &mut table.force[k]);
                 terms.push(None);
                 continue;
             };

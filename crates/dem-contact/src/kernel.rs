@@ -445,7 +445,10 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             } else {
                 std::array::from_fn(|l| self.params.get(mat[pairs[l].0 as usize], mat[pairs[l].1 as usize]))
             };
-            let mut state: [L::State; LANES] = std::array::from_fn(|l| c.state[start + lane(l)]);
+            let mut state: [L::State; LANES] = match c.state[start..start + len].try_into() {
+                Ok(full) => full,
+                Err(_) => std::array::from_fn(|l| c.state[start + lane(l)]),
+            };
             let out = self.law.force_lanes(&params, &g.input, &mut state);
             let force = out.force.to_lanes();
             // The moments arm x F on both particles from the one product n x F.

@@ -13,6 +13,7 @@ use crate::law::{
     update_shear_force, update_shear_force_lanes, ContactInput, ContactLanes, ContactLaw, ContactOutput, OutputLanes,
     Stiffness,
 };
+use bytemuck::TransparentWrapper;
 use dem_core::lanes::{F64s, Lanes, Mask, Simd, LANES};
 use dem_core::{non_negative, positive, Dim, InputError, Vector, VectorLanes};
 
@@ -76,10 +77,15 @@ impl LinearParams {
 /// Per-contact state of the linear law: the shear force on body 2.
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[repr(transparent)]
 pub struct ShearForce<V> {
     /// Shear spring force (N).
     pub force: V,
 }
+
+// SAFETY: `repr(transparent)` over its one field, so lanes of states are lanes of forces
+// (the law reads and writes them as one array, with no copy).
+unsafe impl<V> bytemuck::TransparentWrapper<V> for ShearForce<V> {}
 
 impl<V: Vector> ShearForce<V> {
     /// The state with the two bodies exchanged: the force on the other body, of opposite sign.
@@ -229,7 +235,10 @@ fn linear_lanes<D: Dim>(
     let fn_total = p.flag(t, |q| q.dashpot_tension).select(pushed, pushed.max(zero));
     let fn_dashpot = fn_total - spring;
     let vt = c.relative_velocity - c.normal * vn;
-    let mut spring_shear = VectorLanes::<D>::from_lanes(t, &std::array::from_fn(|l| state[l].force));
+    let forces: &mut [D::Vector; LANES] = ShearForce::peel_slice_mut(&mut state[..])
+        .try_into()
+        .expect("LANES states");
+    let mut spring_shear = VectorLanes::<D>::from_lanes(t, forces);
     let friction_dissipated = update_shear_force_lanes::<D>(
         t,
         &mut spring_shear,
@@ -239,9 +248,7 @@ fn linear_lanes<D: Dim>(
         p.get(t, |q| q.friction) * fn_total.max(zero),
         c.dt,
     );
-    for (s, f) in state.iter_mut().zip(spring_shear.to_lanes()) {
-        s.force = f;
-    }
+    spring_shear.store(forces);
     let cs = p.dashpot(t, |q| q.shear_damping, m, ks);
     let damped = friction_dissipated.eq(zero) & cs.gt(zero);
     let viscous = -fn_dashpot * vn * dt;

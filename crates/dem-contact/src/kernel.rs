@@ -8,9 +8,10 @@
 //!
 //! 1. each block evaluates its pairs in order and adds every force and moment to its own
 //!    particles at once: to the first particle always, to the second when it lies in the same
-//!    block. A pair whose second particle lies in a later block ("crossing") keeps its moment
-//!    on that particle aside (its force is in the contact table anyway);
-//! 2. each block adds to its particles the crossing pairs that end there, in pair order.
+//!    block. A pair whose second particle lies in a later block ("crossing") sets its force
+//!    and moment on that particle aside, in crossing order ([`Deferred`]);
+//! 2. each block adds to its particles the crossing pairs that end there, in pair order, from
+//!    that compact record (not from the contact table, which is then only written).
 //!
 //! Blocks touch disjoint particles in both phases, so they run on rayon's threads (feature
 //! `parallel`) without locks, and every particle's sum is taken in the same order whatever the
@@ -50,6 +51,22 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
 /// The moments of a pair's force about its two centres: arm_1 x F and arm_2 x F (the first
 /// particle receives the first's opposite, the second the second).
 pub(crate) type Moments<D> = (<D as Dim>::Angular, <D as Dim>::Angular);
+
+/// What the crossing pairs set aside in phase 1 for phase 2, in crossing order: the force and
+/// (with rotation, else empty) the moment on each one's second particle. A pair that does not
+/// touch leaves -0.0 in every component, the one value whose addition changes no sum, so phase
+/// 2 adds every entry with no test and the sums keep the bits of adding touching pairs only.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Deferred<D: Dim> {
+    force: Vec<D::Vector>,
+    moment: Vec<D::Angular>,
+}
+
+/// -0.0 in every component: x + (-0.0) = x for every x, +0.0 and -0.0 included.
+#[inline(always)]
+fn additive_identity<V: Vector>() -> V {
+    V::ZERO * -1.0
+}
 
 /// The block partition of the particles and the index of crossing pairs, for one pair list.
 #[derive(Clone, Debug, Default)]
@@ -224,11 +241,18 @@ impl<D: Dim> BlockSums<D> {
                 if rotation {
                     c.out_moment[j - c.first] += on_j;
                 }
-            } else if rotation {
-                c.deferred[self.crossing] = on_j;
             }
         }
         if j >= self.end {
+            let (f, on_j) = if touches {
+                (f, on_j)
+            } else {
+                (additive_identity(), additive_identity())
+            };
+            c.deferred_force[self.crossing] = f;
+            if rotation {
+                c.deferred_moment[self.crossing] = on_j;
+            }
             self.crossing += 1;
         }
     }
@@ -253,8 +277,9 @@ struct BlockColumns<'t, D: Dim, S> {
     state: &'t mut [S],
     touching: &'t mut [bool],
     force: &'t mut [D::Vector],
-    /// Moments on the second particle of the block's crossing pairs.
-    deferred: &'t mut [D::Angular],
+    /// Forces and moments on the second particle of the block's crossing pairs.
+    deferred_force: &'t mut [D::Vector],
+    deferred_moment: &'t mut [D::Angular],
     out_force: &'t mut [D::Vector],
     out_moment: &'t mut [D::Angular],
 }
@@ -530,29 +555,23 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
 
     /// Phase 2 for the particles `ends_at[e]`, `e` in `ends` (those of one block, or all),
     /// whose sums `out_force` and `out_moment` hold from particle `first` on: adds the
-    /// crossing pairs that end there.
-    #[allow(clippy::too_many_arguments)]
+    /// crossing pairs that end there, from what phase 1 set aside.
     fn crossings(
         &self,
         blocks: &Blocks,
-        table: (&[bool], &[D::Vector]),
-        deferred: &[D::Angular],
+        deferred: &Deferred<D>,
         ends: std::ops::Range<usize>,
         first: usize,
         out_force: &mut [D::Vector],
         out_moment: &mut [D::Angular],
     ) {
-        let (touching, force) = table;
         for e in ends {
             let l = blocks.ends_at[e] as usize - first;
             let ending = &blocks.ending[blocks.ending_start[e] as usize..blocks.ending_start[e + 1] as usize];
             for &c in ending {
-                let k = blocks.crossing[c as usize] as usize;
-                if touching[k] {
-                    out_force[l] += force[k];
-                    if self.rotation {
-                        out_moment[l] += deferred[c as usize];
-                    }
+                out_force[l] += deferred.force[c as usize];
+                if self.rotation {
+                    out_moment[l] += deferred.moment[c as usize];
                 }
             }
         }
@@ -564,7 +583,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         blocks: &'t Blocks,
         range: std::ops::Range<usize>,
         table: &'t mut ContactTable<L::State, D::Vector>,
-        deferred: &'t mut [D::Angular],
+        deferred: &'t mut Deferred<D>,
         out: &'t mut ForceBuffers<D>,
     ) -> impl Iterator<Item = BlockColumns<'t, D, L::State>> {
         let (b0, size) = (range.start, blocks.size);
@@ -575,7 +594,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             &mut table.touching[k0..],
             &mut table.force[k0..],
         );
-        let mut def = cut(deferred, c0).1;
+        let mut def_force = &mut deferred.force[c0..];
+        let mut def_moment = cut(&mut deferred.moment, c0).1;
         let mut of = &mut out.force[b0 * size..];
         let mut om = cut(&mut out.moment, b0 * size).1;
         range.map(move |b| {
@@ -590,8 +610,10 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             touching = rest;
             let (f, rest) = std::mem::take(&mut force).split_at_mut(np);
             force = rest;
-            let (d, rest) = cut(std::mem::take(&mut def), nc);
-            def = rest;
+            let (df, rest) = std::mem::take(&mut def_force).split_at_mut(nc);
+            def_force = rest;
+            let (dm, rest) = cut(std::mem::take(&mut def_moment), nc);
+            def_moment = rest;
             let (o, rest) = std::mem::take(&mut of).split_at_mut(nn);
             of = rest;
             let (m, rest) = cut(std::mem::take(&mut om), nn);
@@ -602,7 +624,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 state: s,
                 touching: t,
                 force: f,
-                deferred: d,
+                deferred_force: df,
+                deferred_moment: dm,
                 out_force: o,
                 out_moment: m,
             }
@@ -611,8 +634,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
 
     /// Evaluates every pair of `table` (indexed by `blocks`) and adds the forces and moments
     /// to `out`, block by block, on rayon's threads when there are several; with `zero`, each
-    /// block first sets its particles' sums to zero. `deferred` is scratch for the crossing
-    /// pairs' moments. `beside` is other work that touches none of these (the wall contacts'
+    /// block first sets its particles' sums to zero. `deferred` is scratch for what the crossing
+    /// pairs set aside. `beside` is other work that touches none of these (the wall contacts'
     /// first pass): it runs alongside phase 2 on several threads, after the pairs on one, and
     /// not at all when a pair fails; its result is returned.
     ///
@@ -625,18 +648,20 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         &self,
         table: &mut ContactTable<L::State, D::Vector>,
         blocks: &Blocks,
-        deferred: &mut Vec<D::Angular>,
+        deferred: &mut Deferred<D>,
         out: &mut ForceBuffers<D>,
         zero: bool,
         energy: &mut StageEnergy,
         beside: impl FnOnce() -> R + Send,
     ) -> Result<R, StepError> {
-        deferred.resize(if self.rotation { blocks.crossing.len() } else { 0 }, D::Angular::ZERO);
+        deferred.force.resize(blocks.crossing.len(), D::Vector::ZERO);
+        let moments = if self.rotation { blocks.crossing.len() } else { 0 };
+        deferred.moment.resize(moments, D::Angular::ZERO);
         let (count, size) = (blocks.count(), blocks.size);
         #[cfg(feature = "parallel")]
         if count > 1 && rayon::current_num_threads() > 1 {
             use rayon::prelude::*;
-            let columns: Vec<_> = Self::block_columns(blocks, 0..count, table, &mut deferred[..], out).collect();
+            let columns: Vec<_> = Self::block_columns(blocks, 0..count, table, deferred, out).collect();
             let parts: Vec<Result<StageEnergy, StepError>> = columns
                 .into_par_iter()
                 .map(|c| self.block_pairs::<PERIODIC, TRACK>(c, zero))
@@ -644,32 +669,30 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             for part in parts {
                 add_energy(energy, &part?);
             }
-            let table = (&table.touching[..], &table.force[..]);
-            let deferred = &deferred[..];
+            let deferred = &*deferred;
             let phase_2 = || {
                 if self.rotation {
                     out.force
                         .par_chunks_mut(size)
                         .zip(out.moment.par_chunks_mut(size))
                         .enumerate()
-                        .for_each(|(b, (f, m))| {
-                            self.crossings(blocks, table, deferred, blocks.ends_of(b), b * size, f, m)
-                        });
+                        .for_each(|(b, (f, m))| self.crossings(blocks, deferred, blocks.ends_of(b), b * size, f, m));
                 } else {
-                    out.force.par_chunks_mut(size).enumerate().for_each(|(b, f)| {
-                        self.crossings(blocks, table, deferred, blocks.ends_of(b), b * size, f, &mut [])
-                    });
+                    out.force
+                        .par_chunks_mut(size)
+                        .enumerate()
+                        .for_each(|(b, f)| self.crossings(blocks, deferred, blocks.ends_of(b), b * size, f, &mut []));
                 }
             };
             return Ok(rayon::join(phase_2, beside).1);
         }
         for b in 0..count {
-            let c = (Self::block_columns(blocks, b..b + 1, table, &mut deferred[..], out).next()).expect("one block");
+            let c = (Self::block_columns(blocks, b..b + 1, table, deferred, out).next()).expect("one block");
             add_energy(energy, &self.block_pairs::<PERIODIC, TRACK>(c, zero)?);
             let first = b * size;
             let (f, m) = (&mut out.force[first..], cut(&mut out.moment, first).1);
             let ends = blocks.ends_of(b);
-            self.crossings(blocks, (&table.touching, &table.force), deferred, ends, first, f, m);
+            self.crossings(blocks, deferred, ends, first, f, m);
         }
         Ok(beside())
     }

@@ -9,7 +9,7 @@
 //! law with their state; a pair that separates loses its state.
 
 use crate::boundary::{Boundary, Servo};
-use crate::kernel::{Blocks, PairKernel};
+use crate::kernel::{Blocks, Deferred, PairKernel};
 use crate::law::ContactLaw;
 use crate::pairs::PairTable;
 use crate::table::ContactTable;
@@ -127,7 +127,7 @@ fn particle_pairs<D: dem_core::Dim, L: ContactLaw<D>, R: Send>(
     kernel: &PairKernel<'_, D, L>,
     table: &mut ContactTable<L::State, D::Vector>,
     blocks: &Blocks,
-    deferred: &mut Vec<D::Angular>,
+    deferred: &mut Deferred<D>,
     ctx: &StageContext<'_, D>,
     out: &mut ForceBuffers<D>,
     energy: &mut StageEnergy,
@@ -161,11 +161,11 @@ pub struct ContactStage<D: WallDim, L: ContactLaw<D>> {
     particle_contacts: ContactTable<L::State, D::Vector>,
     wall_contacts: ContactTable<L::State, D::Vector>,
     energy: StageEnergy,
-    /// The kernel's block index of the pairs, and its scratch for crossing pairs' moments.
+    /// The kernel's block index of the pairs, and what its crossing pairs set aside.
     #[cfg_attr(feature = "serde", serde(skip))]
     blocks: Blocks,
     #[cfg_attr(feature = "serde", serde(skip))]
-    deferred: Vec<D::Angular>,
+    deferred: Deferred<D>,
     /// What each wall contact puts on its particle and wall, between the two wall passes.
     #[cfg_attr(feature = "serde", serde(skip))]
     wall_terms: Vec<Option<WallTerm<D>>>,
@@ -221,7 +221,7 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             wall_contacts: ContactTable::new(),
             energy: StageEnergy::default(),
             blocks: Blocks::default(),
-            deferred: Vec::new(),
+            deferred: Deferred::default(),
             wall_terms: Vec::new(),
         }
     }

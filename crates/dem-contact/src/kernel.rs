@@ -763,7 +763,19 @@ pub(crate) fn overlap_error(
 
 #[cfg(test)]
 mod tests {
-    use super::Blocks;
+    use super::{additive_identity, Blocks};
+    use glam::DVec3;
+
+    #[test]
+    fn the_entry_of_a_pair_apart_changes_no_sum_bit_for_bit() {
+        let id: DVec3 = additive_identity();
+        for x in [0.0, -0.0, 1.5, -2.0e-300, f64::MAX] {
+            let sum = DVec3::splat(x) + id;
+            assert_eq!(sum.to_array().map(f64::to_bits), [x.to_bits(); 3], "{x}");
+        }
+        // A plain zero would turn a sum of -0.0 into +0.0.
+        assert_ne!((-0.0f64 + 0.0).to_bits(), (-0.0f64).to_bits());
+    }
 
     #[test]
     fn blocks_index_the_crossing_pairs_by_their_second_particle() {

@@ -216,3 +216,66 @@ fn worlds_stepped_side_by_side_in_one_pool_give_their_own_bits() {
     assert!(alone.0 == together.0 && alone.1 == together.1);
     assert!(alone.0 != alone.1, "two different scenes");
 }
+
+/// Every particle's contact force is the sum of what its contacts in the table put on it, when
+/// the kernel cuts the particles into blocks: pairs crossing into a later block arrive in
+/// phase 2, from what phase 1 set aside (candidates apart among them). Checked against a plain
+/// sum over the contact table, taken in another order, so to round-off.
+fn forces_are_the_sums_of_the_contacts<D: WallDim>(count: usize, side: f64, way: Way) {
+    with_threads(way.threads, || {
+        let mut sim = scene::<D>(count, side, way);
+        for _ in 0..120 {
+            sim.step().unwrap();
+        }
+        let n = sim.world.particles().len();
+        // The kernel's blocks: one per 2500 particles (at most 16), of equal size.
+        let bound = n.div_ceil((n / 2500).clamp(1, 16));
+        let table = sim.stages.particle_contacts();
+        let crossing = |&(i, j): &(u32, u32)| (i as usize) < bound && j as usize >= bound;
+        let touching = |k: usize| table.touching()[k];
+        let pairs = table.pairs();
+        assert!(
+            (0..pairs.len()).any(|k| crossing(&pairs[k]) && touching(k)),
+            "touching pairs cross"
+        );
+        assert!(
+            (0..pairs.len()).any(|k| crossing(&pairs[k]) && !touching(k)),
+            "pairs apart cross"
+        );
+        let mut sum = vec![D::Vector::ZERO; n];
+        let mut scale = vec![0.0; n];
+        for ((i, j), f) in table.contact_forces() {
+            let (i, j) = (i as usize, j as usize);
+            sum[i] -= f;
+            sum[j] += f;
+            scale[i] += f.norm();
+            scale[j] += f.norm();
+        }
+        for ((_, i), f) in sim.stages.wall_contacts().contact_forces() {
+            sum[i as usize] += f;
+            scale[i as usize] += f.norm();
+        }
+        let forces = &sim.world.stage_forces().force;
+        for p in 0..n {
+            let miss = (forces[p] - sum[p]).norm();
+            assert!(
+                miss <= 1e-12 * scale[p],
+                "particle {p}: {:?} against {:?}",
+                forces[p],
+                sum[p]
+            );
+        }
+    })
+    .unwrap();
+}
+
+#[test]
+fn forces_are_the_sums_of_the_contacts_across_blocks_3d() {
+    forces_are_the_sums_of_the_contacts::<D3>(6000, 16.0, ONE);
+    forces_are_the_sums_of_the_contacts::<D3>(6000, 16.0, PAIR_BY_PAIR);
+}
+
+#[test]
+fn forces_are_the_sums_of_the_contacts_across_blocks_2d() {
+    forces_are_the_sums_of_the_contacts::<D2>(6000, 80.0, ONE);
+}

@@ -771,10 +771,9 @@ mod tests {
         let id: DVec3 = additive_identity();
         for x in [0.0, -0.0, 1.5, -2.0e-300, f64::MAX] {
             let sum = DVec3::splat(x) + id;
+            // With x = -0.0 this fails for a plain zero, which turns -0.0 into +0.0.
             assert_eq!(sum.to_array().map(f64::to_bits), [x.to_bits(); 3], "{x}");
         }
-        // A plain zero would turn a sum of -0.0 into +0.0.
-        assert_ne!((-0.0f64 + 0.0).to_bits(), (-0.0f64).to_bits());
     }
 
     #[test]

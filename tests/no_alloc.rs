@@ -1,7 +1,7 @@
 //! Once a scene is warm, a step on one thread allocates nothing: checked with a counting
 //! global allocator around 200 steps of the dense pack (contacts, walls, energy ledger on) in
-//! 2D and 3D, and across a forced neighbour-list rebuild. (On several threads the parallel
-//! kernel collects its per-block results in a list each step.)
+//! 2D and 3D, and across a forced neighbour-list rebuild. (On several threads rayon boxes
+//! the tasks it hands to the other threads, and the integrator collects its chunks' sums.)
 
 use dem::prelude::*;
 use dem::scenes::lattice_pack;

@@ -8,6 +8,7 @@
 #![cfg(all(feature = "parallel", feature = "serde"))]
 
 use dem::contact::packing::{random_placement, BoxRegion, UniformRadii};
+use dem::contact::{ContactInput, ContactOutput, Stiffness};
 use dem::parallel::with_threads;
 use dem::prelude::*;
 
@@ -278,4 +279,65 @@ fn forces_are_the_sums_of_the_contacts_across_blocks_3d() {
 #[test]
 fn forces_are_the_sums_of_the_contacts_across_blocks_2d() {
     forces_are_the_sums_of_the_contacts::<D2>(6000, 80.0, ONE);
+}
+
+/// A linear law that panics at the 3000th pair it evaluates: in one block's phase 1 only,
+/// while the other thread goes on with the rest.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct PanicsOnce;
+
+static EVALUATIONS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+impl ContactLaw<D3> for PanicsOnce {
+    type Params = LinearParams;
+    type State = <LinearLaw as ContactLaw<D3>>::State;
+
+    fn force(&self, params: &LinearParams, input: &ContactInput<D3>, state: &mut Self::State) -> ContactOutput<D3> {
+        if EVALUATIONS.fetch_add(1, std::sync::atomic::Ordering::Relaxed) == 3000 {
+            panic!("the law fails");
+        }
+        LinearLaw.force(params, input, state)
+    }
+
+    fn stiffness(&self, params: &LinearParams, overlap: f64, effective_radius: f64) -> Stiffness {
+        ContactLaw::<D3>::stiffness(&LinearLaw, params, overlap, effective_radius)
+    }
+
+    fn can_exchange_bodies(&self) -> bool {
+        true
+    }
+
+    fn exchange_bodies(&self, state: &mut Self::State) {
+        ContactLaw::<D3>::exchange_bodies(&LinearLaw, state)
+    }
+}
+
+/// A panic in one block on two threads reaches the caller: the thread that goes on to
+/// that block's phase 2 stops waiting for it (else the step would never end; a watchdog
+/// turns that into a failure).
+#[test]
+fn a_panicking_law_on_two_threads_ends_the_step_with_the_panic() {
+    let sim = scene::<D3>(6000, 16.0, TWO);
+    let law = LinearParams::new(1e7, 4e6, 0.5).unwrap();
+    let settings = ContactSettings {
+        skin_fraction: 1.0,
+        ..ContactSettings::default()
+    };
+    let stage = ContactStage::new(PanicsOnce, PairTable::uniform(law))
+        .with_settings(settings)
+        .unwrap();
+    let mut sim = Simulation::new(sim.world, stage);
+    let (done, outcome) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            with_threads(2, || sim.run(200).map(|_| ())).unwrap()
+        }));
+        done.send(r.map_err(|e| e.downcast_ref::<&str>().map(|s| s.to_string())))
+            .unwrap();
+    });
+    let r = outcome
+        .recv_timeout(std::time::Duration::from_secs(120))
+        .expect("the step hung after a panic in one block");
+    assert_eq!(r.err(), Some(Some("the law fails".to_string())));
+    assert!(EVALUATIONS.load(std::sync::atomic::Ordering::Relaxed) > 3000);
 }

@@ -2,36 +2,45 @@
 //! its two particles, on one thread or on many, in vector lanes or pair by pair, with the same
 //! bits.
 //!
-//! The particles are cut into blocks of consecutive indices; how many depends on the number of
-//! particles only ([`Blocks::count_for`]), never on the number of threads. Pairs are sorted by
-//! their first particle, so each block owns a run of pairs. Two phases:
+//! The particles are cut into blocks of consecutive indices ([`crate::blocks`]); how many
+//! depends on the number of particles only ([`Blocks::count_for`]), never on the number of
+//! threads. Pairs are sorted by their first particle, so each block owns a run of pairs. Two
+//! phases:
 //!
 //! 1. each block evaluates its pairs in order and adds every force and moment to its own
 //!    particles at once: to the first particle always, to the second when it lies in the same
 //!    block. A pair whose second particle lies in a later block ("crossing") sets its force
-//!    and moment on that particle aside, in crossing order ([`Deferred`]);
-//! 2. each block adds to its particles the crossing pairs that end there, in pair order, from
-//!    that compact record (not from the contact table, which is then only written).
+//!    and moment on that particle aside, in the block's pair order ([`Deferred`]);
+//! 2. each block adds to its particles the crossing pairs that end there, source block by
+//!    source block in increasing order, in pair order within each, from those records (not
+//!    from the contact table, which is then only written).
 //!
-//! Blocks touch disjoint particles in both phases, so they run on rayon's threads (feature
-//! `parallel`) without locks, and every particle's sum is taken in the same order whatever the
-//! thread count: results are bit-identical on 1, 2 or more threads. (On one thread a block's
-//! phase 2 runs right after its phase 1, while its particles are in cache: crossing pairs
-//! start in earlier blocks only, so the terms and their order are the same.) Energy sums are
-//! per block, added in block order. With particles in spatial order (as a lattice, or after sorting by
-//! cell) few pairs cross.
+//! Each particle thus receives its terms in pair order, whatever the schedule. Blocks touch
+//! disjoint particles, and a block's phase 2 starts only once the phase 1 of that block and of
+//! the blocks its arrivals come from are done, so the blocks run on rayon's threads (feature
+//! `parallel`) and results are bit-identical on 1, 2 or more threads. On several threads the
+//! tasks are claimed in order from one counter (all phase 1, then the wall pass run beside,
+//! then all phase 2): a thread that runs out of phase-1 work takes phase-2 work while the
+//! others finish theirs. On one thread a block's phase 2 runs right after its phase 1, while
+//! its particles are in cache. Energy sums are per block, added in block order. With
+//! particles in spatial order (as a lattice, or after sorting by cell) few pairs cross.
 //!
 //! In phase 1, with a lane token ([`dem_core::lanes`], AVX-512), the geometry and the law of
 //! eight consecutive pairs are computed together ([`ContactLaw::force_lanes`]), then the
 //! results are stored and added pair by pair in order as above; lane arithmetic is the scalar
 //! arithmetic, so the two ways give the same bits (`tests/parallel.rs` compares them).
 
+use crate::blocks::Blocks;
 use crate::law::{ContactInput, ContactLanes, ContactLaw, ContactOutput};
 use crate::pairs::PairTable;
 use crate::stage::ContactSettings;
 use crate::table::ContactTable;
 use dem_core::lanes::{F64s, Lanes, Mask, Simd, LANES};
 use dem_core::{AngularLanes, Dim, ForceBuffers, Particles, Periodic, StageEnergy, StepError, Vector, VectorLanes};
+#[cfg(feature = "parallel")]
+use std::sync::atomic::AtomicUsize;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Mutex, OnceLock};
 
 /// Everything a pair's evaluation reads.
 pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
@@ -52,7 +61,7 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
 /// particle receives the first's opposite, the second the second).
 pub(crate) type Moments<D> = (<D as Dim>::Angular, <D as Dim>::Angular);
 
-/// What the crossing pairs set aside in phase 1 for phase 2, in crossing order: the force and
+/// What the crossing pairs set aside in phase 1 for phase 2, in each block's pair order: the force and
 /// (with rotation, else empty) the moment on each one's second particle. A pair that does not
 /// touch leaves -0.0 in every component, the one value whose addition changes no sum, so phase
 /// 2 adds every entry with no test and the sums keep the bits of adding touching pairs only.
@@ -66,116 +75,6 @@ pub(crate) struct Deferred<D: Dim> {
 #[inline(always)]
 fn additive_identity<V: Vector>() -> V {
     V::ZERO * -1.0
-}
-
-/// The block partition of the particles and the index of crossing pairs, for one pair list.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Blocks {
-    /// Particles per block (the last may have fewer).
-    size: usize,
-    /// Pairs `pair_start[b]..pair_start[b + 1]` have their first particle in block `b`.
-    pair_start: Vec<usize>,
-    /// Crossing pairs in pair order; `crossing_start[b]..` are those of block `b`.
-    crossing: Vec<u32>,
-    crossing_start: Vec<usize>,
-    /// The particles at which crossing pairs end, in order; `ends_start[b]..ends_start[b + 1]`
-    /// are those of block `b`.
-    ends_at: Vec<u32>,
-    ends_start: Vec<usize>,
-    /// Ranks into `crossing` of the crossing pairs ending at `ends_at[e]`, in pair order:
-    /// `ending[ending_start[e]..ending_start[e + 1]]`.
-    ending_start: Vec<u32>,
-    ending: Vec<u32>,
-    /// Scratch of the build: per particle, crossing pairs ending there, then its entry in
-    /// `ends_at`; per entry, the next free place in its run.
-    count_at: Vec<u32>,
-    next: Vec<u32>,
-    /// The neighbour-list build and particle count this index was made for.
-    pub built_for: Option<(u64, usize)>,
-}
-
-impl Blocks {
-    /// Most blocks (enough for 16 threads).
-    const MAX: usize = 16;
-    /// Fewest particles per block.
-    const MIN_SIZE: usize = 2500;
-
-    /// Number of blocks for `n` particles: one per 2500, between 1 and 16.
-    pub fn count_for(n: usize) -> usize {
-        (n / Self::MIN_SIZE).clamp(1, Self::MAX)
-    }
-
-    /// Indexes `pairs` (sorted, `i < j < n`) for `n` particles.
-    pub fn build(&mut self, pairs: &[(u32, u32)], n: usize, build: u64) {
-        let count = Self::count_for(n);
-        self.size = n.div_ceil(count).max(1);
-        let size = self.size;
-        let block = |a: u32| a as usize / size;
-        self.pair_start.clear();
-        self.crossing.clear();
-        self.crossing_start.clear();
-        let mut k = 0;
-        for b in 0..count {
-            self.pair_start.push(k);
-            self.crossing_start.push(self.crossing.len());
-            while k < pairs.len() && block(pairs[k].0) == b {
-                if block(pairs[k].1) != b {
-                    self.crossing.push(k as u32);
-                }
-                k += 1;
-            }
-        }
-        self.pair_start.push(pairs.len());
-        self.crossing_start.push(self.crossing.len());
-        // Count the crossing pairs ending at each particle, then give each particle with any
-        // a run of `ending`, in particle order.
-        self.count_at.clear();
-        self.count_at.resize(n, 0);
-        for &k in &self.crossing {
-            self.count_at[pairs[k as usize].1 as usize] += 1;
-        }
-        self.ends_at.clear();
-        self.ending_start.clear();
-        self.ends_start.clear();
-        let mut total = 0;
-        for a in 0..n {
-            while self.ends_start.len() <= a / size {
-                self.ends_start.push(self.ends_at.len());
-            }
-            let c = self.count_at[a];
-            if c > 0 {
-                // From here on, count_at[a] is the particle's entry in ends_at.
-                self.count_at[a] = self.ends_at.len() as u32;
-                self.ends_at.push(a as u32);
-                self.ending_start.push(total);
-                total += c;
-            }
-        }
-        while self.ends_start.len() <= count {
-            self.ends_start.push(self.ends_at.len());
-        }
-        self.ending_start.push(total);
-        // Fill the runs in pair order.
-        self.next.clear();
-        self.next.extend_from_slice(&self.ending_start);
-        self.ending.clear();
-        self.ending.resize(self.crossing.len(), 0);
-        for (c, &k) in self.crossing.iter().enumerate() {
-            let e = self.count_at[pairs[k as usize].1 as usize] as usize;
-            self.ending[self.next[e] as usize] = c as u32;
-            self.next[e] += 1;
-        }
-        self.built_for = Some((build, n));
-    }
-
-    fn count(&self) -> usize {
-        self.pair_start.len() - 1
-    }
-
-    /// The entries of `ends_at` in block `b`.
-    fn ends_of(&self, b: usize) -> std::ops::Range<usize> {
-        self.ends_start[b]..self.ends_start[b + 1]
-    }
 }
 
 /// The geometry of [`LANES`] pairs, computed together.
@@ -379,10 +278,10 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     /// own particles.
     fn block_scalar<const PERIODIC: bool, const TRACK: bool>(
         &self,
-        mut c: BlockColumns<'_, D, L::State>,
+        c: &mut BlockColumns<'_, D, L::State>,
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
-        let mut sums = BlockSums::new(&c);
+        let mut sums = BlockSums::new(c);
         for k in 0..c.pairs.len() {
             let (i, j) = c.pairs[k];
             let touch = self.contact::<PERIODIC, TRACK>(
@@ -394,9 +293,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             )?;
             let (mi, mj) = touch.unwrap_or((D::Angular::ZERO, D::Angular::ZERO));
             let loads = (c.force[k], mi, mj);
-            sums.pair(&mut c, self.rotation, (i as usize, j as usize), touch.is_some(), loads);
+            sums.pair(c, self.rotation, (i as usize, j as usize), touch.is_some(), loads);
         }
-        sums.flush(&mut c);
+        sums.flush(c);
         Ok(energy)
     }
 
@@ -450,11 +349,11 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     fn block_lanes<const PERIODIC: bool, const TRACK: bool>(
         &self,
         t: Simd,
-        mut c: BlockColumns<'_, D, L::State>,
+        c: &mut BlockColumns<'_, D, L::State>,
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
         let mat = self.particles.material();
-        let mut sums = BlockSums::new(&c);
+        let mut sums = BlockSums::new(c);
         for (index, batch) in c.pairs.chunks(LANES).enumerate() {
             let start = index * LANES;
             let len = batch.len();
@@ -515,10 +414,10 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 if TRACK && touches {
                     book_terms(&mut energy, strain[l], friction[l], viscous[l]);
                 }
-                sums.pair(&mut c, self.rotation, (i, j), touches, (force[l], on_i[l], on_j[l]));
+                sums.pair(c, self.rotation, (i, j), touches, (force[l], on_i[l], on_j[l]));
             }
         }
-        sums.flush(&mut c);
+        sums.flush(c);
         Ok(energy)
     }
 
@@ -528,7 +427,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     fn block_lanes_avx512<const PERIODIC: bool, const TRACK: bool>(
         &self,
         t: Simd,
-        c: BlockColumns<'_, D, L::State>,
+        c: &mut BlockColumns<'_, D, L::State>,
     ) -> Result<StageEnergy, StepError> {
         self.block_lanes::<PERIODIC, TRACK>(t, c)
     }
@@ -537,7 +436,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     /// kernel has the token, else pair by pair.
     fn block_pairs<const PERIODIC: bool, const TRACK: bool>(
         &self,
-        mut c: BlockColumns<'_, D, L::State>,
+        c: &mut BlockColumns<'_, D, L::State>,
         zero: bool,
     ) -> Result<StageEnergy, StepError> {
         if zero {
@@ -553,52 +452,26 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         }
     }
 
-    /// Phase 2 for the particles `ends_at[e]`, `e` in `ends` (those of one block, or all),
-    /// whose sums `out_force` and `out_moment` hold from particle `first` on: adds the
-    /// crossing pairs that end there, from what phase 1 set aside.
-    fn crossings(
-        &self,
-        blocks: &Blocks,
-        deferred: &Deferred<D>,
-        ends: std::ops::Range<usize>,
-        first: usize,
-        out_force: &mut [D::Vector],
-        out_moment: &mut [D::Angular],
-    ) {
-        for e in ends {
-            let l = blocks.ends_at[e] as usize - first;
-            let ending = &blocks.ending[blocks.ending_start[e] as usize..blocks.ending_start[e + 1] as usize];
-            for &c in ending {
-                out_force[l] += deferred.force[c as usize];
-                if self.rotation {
-                    out_moment[l] += deferred.moment[c as usize];
-                }
-            }
-        }
-    }
-
-    /// The columns of blocks `range`, one block after another: `table`, `deferred` and `out`
-    /// cut at the blocks' bounds.
+    /// The columns of every block, one after another: `table`, `deferred` and `out` cut at
+    /// the blocks' bounds.
     fn block_columns<'t>(
         blocks: &'t Blocks,
-        range: std::ops::Range<usize>,
         table: &'t mut ContactTable<L::State, D::Vector>,
         deferred: &'t mut Deferred<D>,
         out: &'t mut ForceBuffers<D>,
     ) -> impl Iterator<Item = BlockColumns<'t, D, L::State>> {
-        let (b0, size) = (range.start, blocks.size);
-        let (k0, c0) = (blocks.pair_start[b0], blocks.crossing_start[b0]);
+        let size = blocks.size;
         let (mut pairs, mut state, mut touching, mut force) = (
-            &table.pairs[k0..],
-            &mut table.state[k0..],
-            &mut table.touching[k0..],
-            &mut table.force[k0..],
+            &table.pairs[..],
+            &mut table.state[..],
+            &mut table.touching[..],
+            &mut table.force[..],
         );
-        let mut def_force = &mut deferred.force[c0..];
-        let mut def_moment = cut(&mut deferred.moment, c0).1;
-        let mut of = &mut out.force[b0 * size..];
-        let mut om = cut(&mut out.moment, b0 * size).1;
-        range.map(move |b| {
+        let mut def_force = &mut deferred.force[..];
+        let mut def_moment = &mut deferred.moment[..];
+        let mut of = &mut out.force[..];
+        let mut om = &mut out.moment[..];
+        (0..blocks.count()).map(move |b| {
             let np = blocks.pair_start[b + 1] - blocks.pair_start[b];
             let nc = blocks.crossing_start[b + 1] - blocks.crossing_start[b];
             let nn = of.len().min(size);
@@ -633,16 +506,19 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     }
 
     /// Evaluates every pair of `table` (indexed by `blocks`) and adds the forces and moments
-    /// to `out`, block by block, on rayon's threads when there are several; with `zero`, each
-    /// block first sets its particles' sums to zero. `deferred` is scratch for what the crossing
-    /// pairs set aside. `beside` is other work that touches none of these (the wall contacts'
-    /// first pass): it runs alongside phase 2 on several threads, after the pairs on one, and
-    /// not at all when a pair fails; its result is returned.
+    /// to `out`, block by block; with `zero`, each block first sets its particles' sums to
+    /// zero. `deferred` is scratch for what the crossing pairs set aside. `beside` is other
+    /// work that touches none of these (the wall contacts' first pass); its result is
+    /// returned.
     ///
-    /// On one thread each block's crossing pairs are added (phase 2) right after its own
-    /// (phase 1), while its particles are in cache: the crossing pairs ending in a block all
-    /// start in earlier blocks, so every particle receives the same terms in the same order
-    /// as when all of phase 1 runs first.
+    /// On one thread each block's phase 2 runs right after its phase 1, while its particles
+    /// are in cache (the crossing pairs ending in a block all start in earlier blocks), and
+    /// `beside` runs last, not at all when a pair fails. On several, the threads claim tasks
+    /// in one order: every block's phase 1, then `beside`, then every block's phase 2, each
+    /// waiting for the phase 1 of its block and of the blocks its arrivals come from. A thread
+    /// done with phase 1 goes on with `beside` and the phase 2 of the blocks already done
+    /// while the others finish their last blocks. Either way every particle receives the same
+    /// terms in the same order.
     #[allow(clippy::too_many_arguments)]
     pub fn run<const PERIODIC: bool, const TRACK: bool, R: Send>(
         &self,
@@ -654,47 +530,178 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         energy: &mut StageEnergy,
         beside: impl FnOnce() -> R + Send,
     ) -> Result<R, StepError> {
-        deferred.force.resize(blocks.crossing.len(), D::Vector::ZERO);
-        let moments = if self.rotation { blocks.crossing.len() } else { 0 };
+        deferred.force.resize(blocks.crossings(), D::Vector::ZERO);
+        let moments = if self.rotation { blocks.crossings() } else { 0 };
         deferred.moment.resize(moments, D::Angular::ZERO);
-        let (count, size) = (blocks.count(), blocks.size);
+        let count = blocks.count();
+        let mut columns = Self::block_columns(blocks, table, deferred, out);
+        let run = Evaluation {
+            kernel: self,
+            blocks,
+            zero,
+            columns: std::array::from_fn(|_| Mutex::new(columns.next())),
+            finished: std::array::from_fn(|_| OnceLock::new()),
+            abandoned: AtomicBool::new(false),
+        };
         #[cfg(feature = "parallel")]
         if count > 1 && rayon::current_num_threads() > 1 {
-            use rayon::prelude::*;
-            let columns: Vec<_> = Self::block_columns(blocks, 0..count, table, deferred, out).collect();
-            let parts: Vec<Result<StageEnergy, StepError>> = columns
-                .into_par_iter()
-                .map(|c| self.block_pairs::<PERIODIC, TRACK>(c, zero))
-                .collect();
-            for part in parts {
-                add_energy(energy, &part?);
-            }
-            let deferred = &*deferred;
-            let phase_2 = || {
-                if self.rotation {
-                    out.force
-                        .par_chunks_mut(size)
-                        .zip(out.moment.par_chunks_mut(size))
-                        .enumerate()
-                        .for_each(|(b, (f, m))| self.crossings(blocks, deferred, blocks.ends_of(b), b * size, f, m));
-                } else {
-                    out.force
-                        .par_chunks_mut(size)
-                        .enumerate()
-                        .for_each(|(b, f)| self.crossings(blocks, deferred, blocks.ends_of(b), b * size, f, &mut []));
+            let (next, beside, result) = (AtomicUsize::new(0), Mutex::new(Some(beside)), Mutex::new(None));
+            let work = || run.claim_tasks::<PERIODIC, TRACK, R>(&next, &beside, &result);
+            rayon::scope(|s| {
+                for _ in 1..rayon::current_num_threads() {
+                    s.spawn(|_| work());
                 }
-            };
-            return Ok(rayon::join(phase_2, beside).1);
+                work();
+            });
+            run.add_energy_to(energy)?;
+            return Ok(lock(&result).take().expect("one thread ran `beside`"));
         }
         for b in 0..count {
-            let c = (Self::block_columns(blocks, b..b + 1, table, deferred, out).next()).expect("one block");
-            add_energy(energy, &self.block_pairs::<PERIODIC, TRACK>(c, zero)?);
-            let first = b * size;
-            let (f, m) = (&mut out.force[first..], cut(&mut out.moment, first).1);
-            let ends = blocks.ends_of(b);
-            self.crossings(blocks, deferred, ends, first, f, m);
+            run.phase_1::<PERIODIC, TRACK>(b);
+            if run.finished[b].get().is_some_and(|f| f.energy.is_err()) {
+                break;
+            }
+            run.phase_2(b);
         }
+        run.add_energy_to(energy)?;
         Ok(beside())
+    }
+}
+
+/// A block's force and moment sums.
+type Sums<'t, D> = (&'t mut [<D as Dim>::Vector], &'t mut [<D as Dim>::Angular]);
+
+/// A block's columns until its phase 1 takes them.
+type Pending<'t, D, S> = Mutex<Option<BlockColumns<'t, D, S>>>;
+
+/// What phase 1 of a block leaves behind: its energy (or the error that stopped it), the
+/// record of its crossing pairs, and its particles' sums for phase 2.
+struct Finished<'t, D: Dim> {
+    energy: Result<StageEnergy, StepError>,
+    record: (&'t [D::Vector], &'t [D::Angular]),
+    sums: Mutex<Sums<'t, D>>,
+}
+
+/// One evaluation's blocks between their two phases: each block's columns until its phase 1
+/// takes them, then what that phase leaves for phase 2.
+struct Evaluation<'k, 't, D: Dim, L: ContactLaw<D>> {
+    kernel: &'k PairKernel<'k, D, L>,
+    blocks: &'t Blocks,
+    zero: bool,
+    /// Held in arrays (blocks beyond the count stay empty), so that a step allocates nothing.
+    columns: [Pending<'t, D, L::State>; Blocks::MAX],
+    finished: [OnceLock<Finished<'t, D>>; Blocks::MAX],
+    /// Set when a phase 1 panics, so that no phase 2 waits for it for ever.
+    abandoned: AtomicBool,
+}
+
+/// Sets its flag when dropped in a panic.
+struct AbandonOnPanic<'a>(&'a AtomicBool);
+
+impl Drop for AbandonOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.store(true, Ordering::Release);
+        }
+    }
+}
+
+/// Locks `m`; a lock poisoned by a panic elsewhere is taken as it is (the panic reaches the
+/// caller through rayon anyway).
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
+    /// Phase 1 of block `b` (see [`PairKernel::run`]), once.
+    fn phase_1<const PERIODIC: bool, const TRACK: bool>(&self, b: usize) {
+        let _flag = AbandonOnPanic(&self.abandoned);
+        let mut c = lock(&self.columns[b]).take().expect("a block's phase 1 runs once");
+        let energy = self.kernel.block_pairs::<PERIODIC, TRACK>(&mut c, self.zero);
+        let (rf, rm): (&'t mut [D::Vector], &'t mut [D::Angular]) = (
+            std::mem::take(&mut c.deferred_force),
+            std::mem::take(&mut c.deferred_moment),
+        );
+        let record: (&'t [D::Vector], &'t [D::Angular]) = (rf, rm);
+        let done = Finished {
+            energy,
+            record,
+            sums: Mutex::new((std::mem::take(&mut c.out_force), std::mem::take(&mut c.out_moment))),
+        };
+        assert!(self.finished[b].set(done).is_ok(), "a block finishes once");
+    }
+
+    /// Phase 2 of block `d`: adds the crossing pairs that end there, run by run of source
+    /// blocks, from what their phase 1 set aside. Each particle's terms come in pair order.
+    fn phase_2(&self, d: usize) {
+        let Some(own) = self.wait_for(d) else { return };
+        let mut sums = lock(&own.sums);
+        let (force, moment) = &mut *sums;
+        for (s, run) in self.blocks.runs_into(d) {
+            let Some(source) = self.wait_for(s) else { return };
+            let (rf, rm) = source.record;
+            for &(rank, l) in run {
+                force[l as usize] += rf[rank as usize];
+                if self.kernel.rotation {
+                    moment[l as usize] += rm[rank as usize];
+                }
+            }
+        }
+    }
+
+    /// What phase 1 of block `b` left, once it is there (spinning meanwhile); none when a
+    /// phase 1 panicked.
+    fn wait_for(&self, b: usize) -> Option<&Finished<'t, D>> {
+        let mut spins = 0u32;
+        loop {
+            if let Some(f) = self.finished[b].get() {
+                return Some(f);
+            }
+            if self.abandoned.load(Ordering::Acquire) {
+                return None;
+            }
+            spins = spins.wrapping_add(1);
+            if spins.is_multiple_of(256) {
+                std::thread::yield_now();
+            } else {
+                std::hint::spin_loop();
+            }
+        }
+    }
+
+    /// Claims and runs tasks in order until none is left: phase 1 of every block, `beside`
+    /// (its result put in `result`), phase 2 of every block.
+    #[cfg(feature = "parallel")]
+    fn claim_tasks<const PERIODIC: bool, const TRACK: bool, R>(
+        &self,
+        next: &AtomicUsize,
+        beside: &Mutex<Option<impl FnOnce() -> R>>,
+        result: &Mutex<Option<R>>,
+    ) {
+        let count = self.blocks.count();
+        loop {
+            match next.fetch_add(1, Ordering::Relaxed) {
+                t if t < count => self.phase_1::<PERIODIC, TRACK>(t),
+                t if t == count => {
+                    if let Some(f) = lock(beside).take() {
+                        let r = f();
+                        *lock(result) = Some(r);
+                    }
+                }
+                t if t <= 2 * count => self.phase_2(t - count - 1),
+                _ => return,
+            }
+        }
+    }
+
+    /// Adds the blocks' energy in block order; the first block's error, if any.
+    fn add_energy_to(self, energy: &mut StageEnergy) -> Result<(), StepError> {
+        let count = self.blocks.count();
+        for f in self.finished.into_iter().take(count) {
+            let f = f.into_inner().expect("blocks before a failed one have finished");
+            add_energy(energy, &f.energy?);
+        }
+        Ok(())
     }
 }
 
@@ -763,7 +770,7 @@ pub(crate) fn overlap_error(
 
 #[cfg(test)]
 mod tests {
-    use super::{additive_identity, Blocks};
+    use super::additive_identity;
     use glam::DVec3;
 
     #[test]
@@ -774,34 +781,5 @@ mod tests {
             // With x = -0.0 this fails for a plain zero, which turns -0.0 into +0.0.
             assert_eq!(sum.to_array().map(f64::to_bits), [x.to_bits(); 3], "{x}");
         }
-    }
-
-    #[test]
-    fn blocks_index_the_crossing_pairs_by_their_second_particle() {
-        // 5000 particles: two blocks of 2500. Pairs sorted by (i, j).
-        let pairs = [
-            (0, 1),
-            (0, 2600),
-            (1, 2499),
-            (2, 4000),
-            (3, 2600),
-            (2499, 2500),
-            (2500, 2501),
-            (2600, 4000),
-        ];
-        let mut b = Blocks::default();
-        b.build(&pairs, 5000, 3);
-        assert_eq!(Blocks::count_for(5000), 2);
-        assert_eq!(b.size, 2500);
-        assert_eq!(b.pair_start, vec![0, 6, 8]);
-        assert_eq!(b.crossing, vec![1, 3, 4, 5]);
-        assert_eq!(b.crossing_start, vec![0, 4, 4]);
-        assert_eq!(b.ends_at, vec![2500, 2600, 4000]);
-        assert_eq!((b.ends_of(0), b.ends_of(1)), (0..0, 0..3));
-        let ending = |e: usize| b.ending[b.ending_start[e] as usize..b.ending_start[e + 1] as usize].to_vec();
-        // Particle 2600 receives two crossing pairs, in pair order.
-        assert_eq!((ending(0), ending(1), ending(2)), (vec![3], vec![0, 2], vec![1]));
-        assert_eq!(b.built_for, Some((3, 5000)));
-        assert_eq!((Blocks::count_for(10), Blocks::count_for(10_000_000)), (1, 16));
     }
 }

@@ -31,6 +31,7 @@ pub trait MaybeSerde {}
 impl<T> MaybeSerde for T {}
 
 pub mod analytic;
+mod blocks;
 pub mod boundary;
 mod dashpot;
 mod hertz;

@@ -8,8 +8,9 @@
 //! tree). Each step every candidate is tested for overlap, and touching pairs go through the
 //! law with their state; a pair that separates loses its state.
 
+use crate::blocks::Blocks;
 use crate::boundary::{Boundary, Servo};
-use crate::kernel::{Blocks, Deferred, PairKernel};
+use crate::kernel::{Deferred, PairKernel};
 use crate::law::ContactLaw;
 use crate::pairs::PairTable;
 use crate::table::ContactTable;

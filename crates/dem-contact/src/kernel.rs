@@ -61,10 +61,11 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
 /// particle receives the first's opposite, the second the second).
 pub(crate) type Moments<D> = (<D as Dim>::Angular, <D as Dim>::Angular);
 
-/// What the crossing pairs set aside in phase 1 for phase 2, in each block's pair order: the force and
-/// (with rotation, else empty) the moment on each one's second particle. A pair that does not
-/// touch leaves -0.0 in every component, the one value whose addition changes no sum, so phase
-/// 2 adds every entry with no test and the sums keep the bits of adding touching pairs only.
+/// What the crossing pairs set aside in phase 1 for phase 2, in each block's pair order: the
+/// force and (with rotation, else empty) the moment on each one's second particle. A pair that
+/// does not touch leaves -0.0 in every component, the one value whose addition changes no sum,
+/// so phase 2 adds every entry with no test and the sums keep the bits of adding touching
+/// pairs only.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Deferred<D: Dim> {
     force: Vec<D::Vector>,

@@ -1,13 +1,13 @@
 //! Keeping rayon's other threads awake through a step (feature `parallel`).
 //!
-//! A step has several short parallel regions (the contact kernel's two phases, the
-//! integration) with serial work between them. A rayon thread that finds no work sleeps
-//! within microseconds, and waking it costs far more: on the virtual machines measured here,
-//! 20 to 100 us a region, against about 7 us when it is kept awake (OpenMP runtimes spin
-//! between regions for the same reason, `OMP_WAIT_POLICY=active`). So for the length of a
-//! step each other thread runs a task that keeps taking the pool's jobs
-//! ([`rayon::yield_now`]) and, when there are none, spins (yielding its core now and then to
-//! any other runnable thread, and coming back), until the step ends. The threads then keep their cores busy
+//! A step has several short parallel regions (the contact kernel, the integration) with
+//! serial work between them. A rayon thread that finds no work sleeps within microseconds,
+//! and waking it costs far more: on the virtual machines measured here, 20 to 100 us a
+//! region, against about 7 us when it is kept awake (OpenMP runtimes spin between regions
+//! for the same reason, `OMP_WAIT_POLICY=active`). So for the length of a step each other
+//! thread runs a task that keeps taking the pool's jobs ([`rayon::yield_now`]) and, when
+//! there are none, spins (yielding its core now and then to any other runnable thread, and
+//! coming back), until the step ends. The threads then keep their cores busy
 //! through the step's serial parts: that is the price, paid only in steps whose regions are
 //! parallel. Scheduling only: no result depends on it.
 

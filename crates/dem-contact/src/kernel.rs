@@ -684,7 +684,8 @@ impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
             match next.fetch_add(1, Ordering::Relaxed) {
                 t if t < count => self.phase_1::<PERIODIC, TRACK>(t),
                 t if t == count => {
-                    if let Some(f) = lock(beside).take() {
+                    let f = lock(beside).take();
+                    if let Some(f) = f {
                         let r = f();
                         *lock(result) = Some(r);
                     }

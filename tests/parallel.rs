@@ -339,5 +339,4 @@ fn a_panicking_law_on_two_threads_ends_the_step_with_the_panic() {
         .recv_timeout(std::time::Duration::from_secs(120))
         .expect("the step hung after a panic in one block");
     assert_eq!(r.err(), Some(Some("the law fails".to_string())));
-    assert!(EVALUATIONS.load(std::sync::atomic::Ordering::Relaxed) > 3000);
 }

@@ -36,7 +36,9 @@ use crate::pairs::PairTable;
 use crate::stage::ContactSettings;
 use crate::table::ContactTable;
 use dem_core::lanes::{F64s, Lanes, Mask, Simd, LANES};
-use dem_core::{AngularLanes, Dim, ForceBuffers, Particles, Periodic, StageEnergy, StepError, Vector, VectorLanes};
+use dem_core::{
+    AngularLanes, Dim, ForceBuffers, Particles, Periodic, Spin, StageEnergy, StepError, Vector, VectorLanes,
+};
 #[cfg(feature = "parallel")]
 use std::sync::atomic::AtomicUsize;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -619,14 +621,13 @@ impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
         let _flag = AbandonOnPanic(&self.abandoned);
         let mut c = lock(&self.columns[b]).take().expect("a block's phase 1 runs once");
         let energy = self.kernel.block_pairs::<PERIODIC, TRACK>(&mut c, self.zero);
-        let (rf, rm): (&'t mut [D::Vector], &'t mut [D::Angular]) = (
+        let (rf, rm) = (
             std::mem::take(&mut c.deferred_force),
             std::mem::take(&mut c.deferred_moment),
         );
-        let record: (&'t [D::Vector], &'t [D::Angular]) = (rf, rm);
         let done = Finished {
             energy,
-            record,
+            record: (rf, rm),
             sums: Mutex::new((std::mem::take(&mut c.out_force), std::mem::take(&mut c.out_moment))),
         };
         assert!(self.finished[b].set(done).is_ok(), "a block finishes once");
@@ -653,7 +654,7 @@ impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
     /// What phase 1 of block `b` left, once it is there (spinning meanwhile); none when a
     /// phase 1 panicked.
     fn wait_for(&self, b: usize) -> Option<&Finished<'t, D>> {
-        let mut spins = 0u32;
+        let mut spin = Spin::default();
         loop {
             if let Some(f) = self.finished[b].get() {
                 return Some(f);
@@ -661,12 +662,7 @@ impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
             if self.abandoned.load(Ordering::Acquire) {
                 return None;
             }
-            spins = spins.wrapping_add(1);
-            if spins.is_multiple_of(256) {
-                std::thread::yield_now();
-            } else {
-                std::hint::spin_loop();
-            }
+            spin.round();
         }
     }
 

@@ -11,11 +11,9 @@
 //! through the step's serial parts: that is the price, paid only in steps whose regions are
 //! parallel. Scheduling only: no result depends on it.
 
+use crate::Spin;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-
-/// Idle rounds of a waking task between two yields of its core to the system.
-const YIELD_EVERY: u32 = 256;
 
 /// While alive, the pool's other threads stay awake; dropping it lets them rest.
 pub(crate) struct Awake {
@@ -40,19 +38,11 @@ impl Awake {
                 if stepping.is_some() && rayon::current_thread_index() == stepping {
                     return;
                 }
-                // With no job, spin; now and then give the core to any other runnable thread
-                // (another program's, another pool's) and come straight back: the core
-                // never goes idle.
-                let mut idle = 0u32;
+                // With no job, spin: the core never goes idle.
+                let mut idle = Spin::default();
                 while !stop.load(Ordering::Acquire) {
-                    if rayon::yield_now() == Some(rayon::Yield::Executed) {
-                        continue;
-                    }
-                    idle = idle.wrapping_add(1);
-                    if idle.is_multiple_of(YIELD_EVERY) {
-                        std::thread::yield_now();
-                    } else {
-                        std::hint::spin_loop();
+                    if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                        idle.round();
                     }
                 }
             });

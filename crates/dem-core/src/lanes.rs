@@ -121,6 +121,26 @@ impl Simd {
             self.indices(pairs.map(|p| p.1), len),
         )
     }
+
+    /// Asks the CPU to bring the cache line that holds `column[k]` (nothing when `k` is past
+    /// the end) into its caches, without waiting for it: a hint that changes no value.
+    ///
+    /// For the streams a kernel walks in order (pairs, contact states): the hardware's own
+    /// prefetcher follows only so many streams at once, and a batch that finds its lines
+    /// already there does not stall on memory.
+    #[inline(always)]
+    pub fn prefetch<T>(self, column: &[T], k: usize) {
+        if let Some(entry) = column.get(k) {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: a prefetch reads nothing into the program and never faults; the address
+            // is that of an entry of `column` anyway.
+            unsafe {
+                _mm_prefetch::<_MM_HINT_T0>((entry as *const T).cast());
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            let _ = entry;
+        }
+    }
 }
 
 // The panics of the checks below are kept out of line: a message formatted in place takes

@@ -59,11 +59,10 @@ mod tests {
 
     #[test]
     fn damped_amplitude_ratio_per_half_cycle() {
-        let (omega, alpha) = (1.0, 0.2);
-        let half =
-            FRAC_PI_2 / (omega * (1.0 - alpha as f64).sqrt()) + FRAC_PI_2 / (omega * (1.0 + alpha as f64).sqrt());
+        let (omega, alpha): (f64, f64) = (1.0, 0.2);
+        let half = FRAC_PI_2 / (omega * (1.0 - alpha).sqrt()) + FRAC_PI_2 / (omega * (1.0 + alpha).sqrt());
         let (u, v) = locally_damped_from_rest(1.0, omega, alpha, half);
-        let ratio = ((1.0 - alpha) / (1.0 + alpha) as f64).sqrt();
+        let ratio = ((1.0 - alpha) / (1.0 + alpha)).sqrt();
         assert!((u + ratio).abs() < 1e-12);
         assert!(v.abs() < 1e-12);
     }

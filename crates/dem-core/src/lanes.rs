@@ -770,7 +770,10 @@ mod tests {
             assert_eq!(cross[l], x.cross(y));
             assert_eq!(comb[l], x * x.dot(x).sqrt() - y);
             assert_eq!(sel[l], if x.dot(y) > 0.0 { x } else { y });
-            assert_eq!(ratio[l].to_bits(), (x.x / y.y).max(0.0).min(0.5).to_bits());
+            // max then min, as the lanes do, not clamp (which treats NaN otherwise).
+            #[allow(clippy::manual_clamp)]
+            let clamped = (x.x / y.y).max(0.0).min(0.5);
+            assert_eq!(ratio[l].to_bits(), clamped.to_bits());
             assert_eq!((-a.x).to_array()[l].to_bits(), (-x.x).to_bits());
         }
         assert!(
@@ -802,7 +805,8 @@ mod tests {
         };
         let a = t.from_fn(|l| if l == 3 { f64::NAN } else { l as f64 - 4.0 });
         let nan = t.splat(f64::NAN);
-        let cases: [(F64s, fn(f64) -> f64); 3] = [
+        type Case = (F64s, fn(f64) -> f64);
+        let cases: [Case; 3] = [
             (a.max(t.splat(0.0)), |v| v.max(0.0)),
             (a.min(t.splat(0.0)), |v| v.min(0.0)),
             (a.max(nan), |v| v.max(f64::NAN)),

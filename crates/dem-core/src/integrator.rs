@@ -143,13 +143,20 @@ fn dof<const TRACK: bool>(
 }
 
 /// Particles per chunk of an integration pass: the ledger's sums are taken per chunk and added
-/// in chunk order, whatever the number of threads.
-const CHUNK: usize = 2048;
+/// in chunk order, whatever the number of threads. Small enough that two threads share a pass
+/// over 1e4 particles evenly (ten chunks, where five of 2048 split 3 to 2): the benchmark pack
+/// of 1e4 particles ran 5-11% faster on two threads with 1024 than with 2048; on one thread,
+/// and at 1e5 and 1e6, the two were within the noise (2026-12-14, 6 and 4 alternated runs).
+const CHUNK: usize = 1024;
+
+/// Fewest particles for which a pass runs its chunks on several threads.
+#[cfg(feature = "parallel")]
+const PARALLEL_FROM: usize = 4096;
 
 /// Whether a pass over `n` particles runs its chunks on several threads (when there are).
 #[cfg(feature = "parallel")]
 pub(crate) fn runs_in_parallel(n: usize) -> bool {
-    n >= 2 * CHUNK
+    n >= PARALLEL_FROM
 }
 
 impl<'a, D: Dim> PassColumns<'a, D> {

@@ -65,15 +65,17 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
 const PREFETCH_AHEAD: usize = 8 * LANES;
 
 /// Prefetches the pair streams of the batch that starts at pair `k` ([`Simd::prefetch`]): its
-/// pairs, states and stored forces, one entry per cache line's width, and its contact flags.
+/// pairs, states, stored forces and contact flags, one entry per cache line's width.
 /// Measured on the benchmark pack (median of 6 alternated runs, one thread): 6-17% faster at
 /// 1e5 and 1e6 particles, in 2D and 3D, and no slower at 1e4, whose columns stay in cache.
 #[inline(always)]
 fn prefetch_batch<D: Dim, S>(t: Simd, c: &BlockColumns<'_, D, S>, k: usize) {
+    /// Bytes per cache line.
+    const LINE: usize = 64;
     #[inline(always)]
     fn lines<T>(t: Simd, column: &[T], k: usize) {
-        // Entries per 64-byte line (at least one); a batch spans LANES entries.
-        let step = (64 / std::mem::size_of::<T>().max(1)).max(1);
+        // Entries per line (at least one); a batch spans LANES entries.
+        let step = (LINE / std::mem::size_of::<T>().max(1)).max(1);
         for l in (0..LANES).step_by(step) {
             t.prefetch(column, k + l);
         }
@@ -81,7 +83,7 @@ fn prefetch_batch<D: Dim, S>(t: Simd, c: &BlockColumns<'_, D, S>, k: usize) {
     lines(t, c.pairs, k);
     lines(t, c.state, k);
     lines(t, c.force, k);
-    t.prefetch(c.touching, k);
+    lines(t, c.touching, k);
 }
 
 /// The moments of a pair's force about its two centres: arm_1 x F and arm_2 x F (the first
@@ -706,6 +708,7 @@ impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
             match next.fetch_add(1, Ordering::Relaxed) {
                 t if t < count => self.phase_1::<PERIODIC, TRACK>(t),
                 t if t == count => {
+                    // Taken out first, so that the lock is not held while `beside` runs.
                     let f = lock(beside).take();
                     if let Some(f) = f {
                         let r = f();

@@ -157,8 +157,9 @@ fn one_and_two_threads_give_the_same_bits_2d() {
 
 /// Where the CPU has no vector lanes both runs go one by one; say so.
 fn lanes_here() {
-    if dem::core::lanes::Simd::detect().is_none() {
-        eprintln!("this CPU has no AVX-512: both runs evaluate pairs one by one");
+    match dem::core::lanes::Isa::detect() {
+        Some(isa) => eprintln!("lanes in {}", isa.name()),
+        None => eprintln!("this CPU has no vector lanes: both runs evaluate pairs one by one"),
     }
 }
 

@@ -31,7 +31,7 @@ impl Dashpot {
 
     /// [`Dashpot::coefficient`] in every lane, with the same arithmetic.
     #[inline(always)]
-    pub fn coefficient_lanes(self, t: Simd, m_eff: F64s, k: F64s) -> F64s {
+    pub fn coefficient_lanes<T: Simd>(self, t: T, m_eff: F64s<T>, k: F64s<T>) -> F64s<T> {
         match self {
             Dashpot::None => t.splat(0.0),
             Dashpot::CriticalRatio(beta) => t.splat(2.0 * beta) * (m_eff * k).sqrt(),

@@ -37,7 +37,9 @@ use crate::law::{ContactInput, ContactLanes, ContactLaw, ContactOutput};
 use crate::pairs::PairTable;
 use crate::stage::ContactSettings;
 use crate::table::ContactTable;
-use dem_core::lanes::{F64s, Lanes, Mask, Simd, LANES};
+#[cfg(target_arch = "x86_64")]
+use dem_core::lanes::{Avx2, Avx512};
+use dem_core::lanes::{F64s, Isa, Lanes, Mask, Simd, LANES};
 use dem_core::{
     AngularLanes, Dim, ForceBuffers, Particles, Periodic, Spin, StageEnergy, StepError, Vector, VectorLanes,
 };
@@ -57,8 +59,8 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
     pub rotation: bool,
     pub dt: f64,
     pub step: u64,
-    /// The lane token when pairs are evaluated with vector instructions.
-    pub simd: Option<Simd>,
+    /// The lane instruction set when pairs are evaluated with vector instructions.
+    pub simd: Option<Isa>,
 }
 
 /// How many pairs ahead of the batch in hand the lane kernel prefetches the pair streams.
@@ -69,13 +71,13 @@ const PREFETCH_AHEAD: usize = 8 * LANES;
 /// Measured on the benchmark pack (median of 6 alternated runs, one thread): 6-17% faster at
 /// 1e5 and 1e6 particles, in 2D and 3D, and no slower at 1e4, whose columns stay in cache.
 #[inline(always)]
-fn prefetch_batch<D: Dim, S>(t: Simd, c: &BlockColumns<'_, D, S>, k: usize) {
+fn prefetch_batch<D: Dim, S, T: Simd>(t: T, c: &BlockColumns<'_, D, S>, k: usize) {
     /// Bytes per cache line.
     const LINE: usize = 64;
     #[inline(always)]
-    fn lines<T>(t: Simd, column: &[T], k: usize) {
+    fn lines<T: Simd, E>(t: T, column: &[E], k: usize) {
         // Entries per line (at least one); a batch spans LANES entries.
-        let step = (LINE / std::mem::size_of::<T>().max(1)).max(1);
+        let step = (LINE / std::mem::size_of::<E>().max(1)).max(1);
         for l in (0..LANES).step_by(step) {
             t.prefetch(column, k + l);
         }
@@ -108,14 +110,14 @@ fn additive_identity<V: Vector>() -> V {
 }
 
 /// The geometry of [`LANES`] pairs, computed together.
-struct PairGeometry<D: Dim> {
+struct PairGeometry<D: Dim, T: Simd> {
     /// Lanes whose pair overlaps.
     touch: Mask,
-    input: ContactLanes<D>,
+    input: ContactLanes<D, T>,
     /// Lever arms from the centres to the contact point: arm_1 = l_1 n, arm_2 = -l_2 n.
-    lever: (F64s, F64s),
+    lever: (F64s<T>, F64s<T>),
     /// The smaller radius of each pair.
-    smaller: F64s,
+    smaller: F64s<T>,
 }
 
 /// Adds the touching pairs of one block onto its particles, pair by pair in pair order: onto
@@ -332,11 +334,11 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     /// The geometry and kinematics of pairs `(i[l], j[l])`, as [`Self::contact`] computes
     /// them for one pair.
     #[inline(always)]
-    fn geometry<const PERIODIC: bool>(&self, t: Simd, pairs: &[(u32, u32); LANES]) -> PairGeometry<D> {
+    fn geometry<const PERIODIC: bool, T: Simd>(&self, t: T, pairs: &[(u32, u32); LANES]) -> PairGeometry<D, T> {
         let p = self.particles;
         let (x, r, v, m) = (p.position(), p.radius(), p.velocity(), p.mass());
         let (i, j) = t.pair_indices(pairs, x.len());
-        let mut d = VectorLanes::<D>::gather(x, j) - VectorLanes::<D>::gather(x, i);
+        let mut d = VectorLanes::<D, T>::gather(x, j) - VectorLanes::<D, T>::gather(x, i);
         if PERIODIC {
             d = self.periodic.minimum_image_lanes(t, d);
         }
@@ -345,14 +347,14 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let dist2 = d.norm_squared();
         let dist = dist2.sqrt();
         let overlap = reach - dist;
-        let unit = VectorLanes::<D>::splat(t, D::unit(0));
+        let unit = VectorLanes::<D, T>::splat(t, D::unit(0));
         let normal = dist.gt(t.splat(0.0)).select(d * (t.splat(1.0) / dist), unit);
         let half = t.splat(0.5);
         let lever = (ri - half * overlap, rj - half * overlap);
-        let mut rel = VectorLanes::<D>::gather(v, j) - VectorLanes::<D>::gather(v, i);
+        let mut rel = VectorLanes::<D, T>::gather(v, j) - VectorLanes::<D, T>::gather(v, i);
         if self.rotation {
             let w = p.angular_velocity();
-            let (wi, wj) = (AngularLanes::<D>::gather(w, i), AngularLanes::<D>::gather(w, j));
+            let (wi, wj) = (AngularLanes::<D, T>::gather(w, i), AngularLanes::<D, T>::gather(w, j));
             rel = rel - D::spin_velocity_lanes(wi * lever.0 + wj * lever.1, normal);
         }
         let (mi, mj) = (F64s::gather(m, i), F64s::gather(m, j));
@@ -376,9 +378,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     /// lanes at once, then, pair by pair in order, what [`Self::block_scalar`] does with the
     /// results. The same bits as [`Self::block_scalar`].
     #[inline(always)]
-    fn block_lanes<const PERIODIC: bool, const TRACK: bool>(
+    fn block_lanes<const PERIODIC: bool, const TRACK: bool, T: Simd>(
         &self,
-        t: Simd,
+        t: T,
         c: &mut BlockColumns<'_, D, L::State>,
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
@@ -394,7 +396,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 Err(_) => std::array::from_fn(|l| batch[lane(l)]),
             };
             prefetch_batch(t, c, start + PREFETCH_AHEAD);
-            let g = self.geometry::<PERIODIC>(t, &pairs);
+            let g = self.geometry::<PERIODIC, T>(t, &pairs);
             let params = if self.params.materials() == 1 {
                 [self.params.get(0, 0); LANES]
             } else {
@@ -457,10 +459,21 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     #[target_feature(enable = "avx512f,avx512vl")]
     fn block_lanes_avx512<const PERIODIC: bool, const TRACK: bool>(
         &self,
-        t: Simd,
+        t: Avx512,
         c: &mut BlockColumns<'_, D, L::State>,
     ) -> Result<StageEnergy, StepError> {
-        self.block_lanes::<PERIODIC, TRACK>(t, c)
+        self.block_lanes::<PERIODIC, TRACK, _>(t, c)
+    }
+
+    /// [`Self::block_lanes`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn block_lanes_avx2<const PERIODIC: bool, const TRACK: bool>(
+        &self,
+        t: Avx2,
+        c: &mut BlockColumns<'_, D, L::State>,
+    ) -> Result<StageEnergy, StepError> {
+        self.block_lanes::<PERIODIC, TRACK, _>(t, c)
     }
 
     /// Phase 1 for one block (with `zero`, its sums set to zero first): in lanes when the
@@ -476,9 +489,10 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         match self.simd {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the token exists only when the CPU has AVX-512F and VL.
-            Some(t) => unsafe { self.block_lanes_avx512::<PERIODIC, TRACK>(t, c) },
-            #[cfg(not(target_arch = "x86_64"))]
-            Some(t) => self.block_lanes::<PERIODIC, TRACK>(t, c),
+            Some(Isa::Avx512(t)) => unsafe { self.block_lanes_avx512::<PERIODIC, TRACK>(t, c) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: the token exists only when the CPU has AVX2.
+            Some(Isa::Avx2(t)) => unsafe { self.block_lanes_avx2::<PERIODIC, TRACK>(t, c) },
             None => self.block_scalar::<PERIODIC, TRACK>(c),
         }
     }

@@ -31,24 +31,24 @@ pub struct ContactInput<D: Dim> {
 
 /// [`ContactInput`] for [`LANES`] contacts, lane `l` being contact `l`.
 #[derive(Copy, Clone, Debug)]
-pub struct ContactLanes<D: Dim> {
+pub struct ContactLanes<D: Dim, T: Simd> {
     /// Unit normals.
-    pub normal: VectorLanes<D>,
+    pub normal: VectorLanes<D, T>,
     /// Overlaps (m); a lane that does not touch may hold any value.
-    pub overlap: F64s,
+    pub overlap: F64s<T>,
     /// Relative velocities at the contact points (m/s).
-    pub relative_velocity: VectorLanes<D>,
+    pub relative_velocity: VectorLanes<D, T>,
     /// Effective radii (m).
-    pub effective_radius: F64s,
+    pub effective_radius: F64s<T>,
     /// Effective masses (kg).
-    pub effective_mass: F64s,
+    pub effective_mass: F64s<T>,
     /// Time step (s).
     pub dt: f64,
     /// The token that makes lane values.
-    pub simd: Simd,
+    pub simd: T,
 }
 
-impl<D: Dim> ContactLanes<D> {
+impl<D: Dim, T: Simd> ContactLanes<D, T> {
     /// The input of each contact.
     #[inline(always)]
     pub fn inputs(&self) -> [ContactInput<D>; LANES] {
@@ -68,23 +68,23 @@ impl<D: Dim> ContactLanes<D> {
 
 /// [`ContactOutput`] for [`LANES`] contacts.
 #[derive(Copy, Clone, Debug)]
-pub struct OutputLanes<D: Dim> {
+pub struct OutputLanes<D: Dim, T: Simd> {
     /// Forces on body 2 (N).
-    pub force: VectorLanes<D>,
+    pub force: VectorLanes<D, T>,
     /// Normal force magnitudes (N).
-    pub normal_force: F64s,
+    pub normal_force: F64s<T>,
     /// Stored elastic energies (J).
-    pub strain_energy: F64s,
+    pub strain_energy: F64s<T>,
     /// Energies dissipated by slip this step (J).
-    pub friction_dissipated: F64s,
+    pub friction_dissipated: F64s<T>,
     /// Energies dissipated by dashpots this step (J).
-    pub viscous_dissipated: F64s,
+    pub viscous_dissipated: F64s<T>,
 }
 
-impl<D: Dim> OutputLanes<D> {
+impl<D: Dim, T: Simd> OutputLanes<D, T> {
     /// Lanes gathered from one output per contact.
     #[inline(always)]
-    pub fn from_outputs(t: Simd, out: &[ContactOutput<D>; LANES]) -> Self {
+    pub fn from_outputs(t: T, out: &[ContactOutput<D>; LANES]) -> Self {
         Self {
             force: Lanes::from_lanes(t, &std::array::from_fn(|l| out[l].force)),
             normal_force: t.from_fn(|l| out[l].normal_force),
@@ -134,12 +134,12 @@ pub trait ContactLaw<D: Dim>: Send + Sync + crate::MaybeSerde {
     /// bits `force` gives it (the contact kernel calls this for every pair); the default calls
     /// `force` lane by lane.
     #[inline(always)]
-    fn force_lanes(
+    fn force_lanes<T: Simd>(
         &self,
         params: &[&Self::Params; LANES],
-        input: &ContactLanes<D>,
+        input: &ContactLanes<D, T>,
         state: &mut [Self::State; LANES],
-    ) -> OutputLanes<D> {
+    ) -> OutputLanes<D, T> {
         let inputs = input.inputs();
         let out = std::array::from_fn(|l| self.force(params[l], &inputs[l], &mut state[l]));
         OutputLanes::from_outputs(input.simd, &out)
@@ -231,17 +231,17 @@ pub fn update_shear_force<D: Dim>(
 /// are computed and the one `update_shear_force` would take is kept. `limit` is the Coulomb
 /// bound mu F_n, computed by the caller as `friction * normal_force`.
 #[inline(always)]
-pub fn update_shear_force_lanes<D: Dim>(
-    t: Simd,
-    shear: &mut VectorLanes<D>,
-    normal: VectorLanes<D>,
-    tangential_velocity: VectorLanes<D>,
-    k_shear: F64s,
-    limit: F64s,
+pub fn update_shear_force_lanes<D: Dim, T: Simd>(
+    t: T,
+    shear: &mut VectorLanes<D, T>,
+    normal: VectorLanes<D, T>,
+    tangential_velocity: VectorLanes<D, T>,
+    k_shear: F64s<T>,
+    limit: F64s<T>,
     dt: f64,
-) -> F64s {
+) -> F64s<T> {
     let zero = t.splat(0.0);
-    let no_force = VectorLanes::<D>::splat(t, D::Vector::ZERO);
+    let no_force = VectorLanes::<D, T>::splat(t, D::Vector::ZERO);
     let old = shear.norm_squared();
     let off_plane = shear.dot(normal);
     let projected = *shear - normal * off_plane;

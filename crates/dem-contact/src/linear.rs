@@ -151,12 +151,12 @@ impl<D: Dim> ContactLaw<D> for LinearLaw {
 
     /// The same steps as `force`, in lanes (the branches become selections).
     #[inline(always)]
-    fn force_lanes(
+    fn force_lanes<T: Simd>(
         &self,
         p: &[&LinearParams; LANES],
-        c: &ContactLanes<D>,
+        c: &ContactLanes<D, T>,
         state: &mut [Self::State; LANES],
-    ) -> OutputLanes<D> {
+    ) -> OutputLanes<D, T> {
         if p.iter().all(|q| std::ptr::eq(*q, p[0])) {
             // One material pair for all lanes (always so with one material): its parameters
             // are splat, and the dashpot rule is matched once.
@@ -187,7 +187,7 @@ enum Spread<'a> {
 impl Spread<'_> {
     /// A parameter in every lane.
     #[inline(always)]
-    fn get(&self, t: Simd, field: impl Fn(&LinearParams) -> f64) -> F64s {
+    fn get<T: Simd>(&self, t: T, field: impl Fn(&LinearParams) -> f64) -> F64s<T> {
         match self {
             Spread::One(p) => t.splat(field(p)),
             Spread::Each(p) => t.from_fn(|l| field(p[l])),
@@ -195,7 +195,7 @@ impl Spread<'_> {
     }
     /// A flag in every lane.
     #[inline(always)]
-    fn flag(&self, t: Simd, field: impl Fn(&LinearParams) -> bool) -> Mask {
+    fn flag<T: Simd>(&self, t: T, field: impl Fn(&LinearParams) -> bool) -> Mask {
         match self {
             Spread::One(p) => t.mask(|_| field(p)),
             Spread::Each(p) => t.mask(|l| field(p[l])),
@@ -203,7 +203,7 @@ impl Spread<'_> {
     }
     /// A dashpot's coefficient in every lane, for effective masses `m` and stiffnesses `k`.
     #[inline(always)]
-    fn dashpot(&self, t: Simd, rule: impl Fn(&LinearParams) -> Dashpot, m: F64s, k: F64s) -> F64s {
+    fn dashpot<T: Simd>(&self, t: T, rule: impl Fn(&LinearParams) -> Dashpot, m: F64s<T>, k: F64s<T>) -> F64s<T> {
         match self {
             Spread::One(p) => rule(p).coefficient_lanes(t, m, k),
             Spread::Each(p) => {
@@ -216,11 +216,11 @@ impl Spread<'_> {
 
 /// [`LinearLaw::force`]'s steps for [`LANES`] contacts; the branches become selections.
 #[inline(always)]
-fn linear_lanes<D: Dim>(
+fn linear_lanes<D: Dim, T: Simd>(
     p: &Spread<'_>,
-    c: &ContactLanes<D>,
+    c: &ContactLanes<D, T>,
     state: &mut [ShearForce<D::Vector>; LANES],
-) -> OutputLanes<D> {
+) -> OutputLanes<D, T> {
     let t = c.simd;
     let zero = t.splat(0.0);
     let half = t.splat(0.5);
@@ -238,8 +238,8 @@ fn linear_lanes<D: Dim>(
     let forces: &mut [D::Vector; LANES] = ShearForce::peel_slice_mut(&mut state[..])
         .try_into()
         .expect("LANES states");
-    let mut spring_shear = VectorLanes::<D>::from_lanes(t, forces);
-    let friction_dissipated = update_shear_force_lanes::<D>(
+    let mut spring_shear = VectorLanes::<D, T>::from_lanes(t, forces);
+    let friction_dissipated = update_shear_force_lanes::<D, T>(
         t,
         &mut spring_shear,
         c.normal,
@@ -305,9 +305,10 @@ mod tests {
     /// Lane `l` of `force_lanes` equals `force` on contact `l`, bit for bit: force, energies
     /// and the new state.
     fn lanes_equal_scalar<D: Dim>(draws: &[Draw], rules: (usize, usize), tension: bool, each: bool) {
-        let Some(t) = dem_core::lanes::Simd::detect() else {
-            return;
-        };
+        dem_core::for_each_simd!(|t| lanes_equal_scalar_with::<D, _>(t, draws, rules, tension, each));
+    }
+
+    fn lanes_equal_scalar_with<D: Dim, T: Simd>(t: T, draws: &[Draw], rules: (usize, usize), tension: bool, each: bool) {
         let mats = materials(rules, tension);
         let vec = |c: [f64; 3]| D::from_3d(glam::DVec3::from_array(c));
         let inputs: [ContactInput<D>; LANES] = std::array::from_fn(|l| {
@@ -332,7 +333,7 @@ mod tests {
             }
         });
         let params: [&LinearParams; LANES] = std::array::from_fn(|l| &mats[if each { draws[l].6 } else { 0 }]);
-        let lanes = ContactLanes::<D> {
+        let lanes = ContactLanes::<D, T> {
             normal: Lanes::from_lanes(t, &inputs.map(|c| c.normal)),
             overlap: t.from_fn(|l| inputs[l].overlap),
             relative_velocity: Lanes::from_lanes(t, &inputs.map(|c| c.relative_velocity)),

@@ -4,7 +4,7 @@
 //! its angular quantity (a scalar about the out-of-plane axis in 2D, a `DVec3` in 3D) and its
 //! orientation (an angle in 2D, a unit quaternion in 3D), plus the few operations that differ.
 
-use crate::lanes::{self, F64s, V2s, V3s};
+use crate::lanes::{self, F64s, Simd, V2s, V3s};
 use glam::{DQuat, DVec2, DVec3};
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
@@ -40,7 +40,7 @@ pub trait Vector:
     + bytemuck::Pod
 {
     /// Lanes of this quantity, for kernels that evaluate [`lanes::LANES`] contacts at once.
-    type Lanes: lanes::Lanes<Scalar = Self>;
+    type Lanes<T: Simd>: lanes::Lanes<T, Scalar = Self>;
     /// Number of components.
     const N: usize;
     /// The zero vector.
@@ -80,7 +80,7 @@ pub trait Vector:
 }
 
 impl Vector for f64 {
-    type Lanes = F64s;
+    type Lanes<T: Simd> = F64s<T>;
     const N: usize = 1;
     const ZERO: Self = 0.0;
     #[inline]
@@ -110,9 +110,9 @@ impl Vector for f64 {
 }
 
 macro_rules! glam_vector {
-    ($t:ty, $lanes:ty, $n:expr) => {
+    ($t:ty, $lanes:ident, $n:expr) => {
         impl Vector for $t {
-            type Lanes = $lanes;
+            type Lanes<T: Simd> = $lanes<T>;
             const N: usize = $n;
             const ZERO: Self = <$t>::ZERO;
             #[inline]
@@ -174,9 +174,9 @@ pub trait Dim: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'stati
     /// Velocity of a point at lever arm `r` on a body spinning at `w`: `w x r`.
     fn spin_velocity(w: Self::Angular, r: Self::Vector) -> Self::Vector;
     /// [`Dim::cross`] in every lane, with the same arithmetic.
-    fn cross_lanes(r: VectorLanes<Self>, f: VectorLanes<Self>) -> AngularLanes<Self>;
+    fn cross_lanes<T: Simd>(r: VectorLanes<Self, T>, f: VectorLanes<Self, T>) -> AngularLanes<Self, T>;
     /// [`Dim::spin_velocity`] in every lane, with the same arithmetic.
-    fn spin_velocity_lanes(w: AngularLanes<Self>, r: VectorLanes<Self>) -> VectorLanes<Self>;
+    fn spin_velocity_lanes<T: Simd>(w: AngularLanes<Self, T>, r: VectorLanes<Self, T>) -> VectorLanes<Self, T>;
     /// Orientation after turning at angular velocity `w` for `dt`.
     fn rotate(q: Self::Rotation, w: Self::Angular, dt: f64) -> Self::Rotation;
     /// True when every component of an orientation is finite.
@@ -202,9 +202,9 @@ pub trait Dim: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'stati
 }
 
 /// Lanes of a dimension's vectors.
-pub type VectorLanes<D> = <<D as Dim>::Vector as Vector>::Lanes;
+pub type VectorLanes<D, T> = <<D as Dim>::Vector as Vector>::Lanes<T>;
 /// Lanes of a dimension's angular quantities.
-pub type AngularLanes<D> = <<D as Dim>::Angular as Vector>::Lanes;
+pub type AngularLanes<D, T> = <<D as Dim>::Angular as Vector>::Lanes<T>;
 
 /// Two dimensions: discs of unit thickness in the x-y plane (plane stress on rigid cylinders).
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
@@ -238,11 +238,11 @@ impl Dim for D2 {
         DVec2::new(-w * r.y, w * r.x)
     }
     #[inline(always)]
-    fn cross_lanes(r: V2s, f: V2s) -> F64s {
+    fn cross_lanes<T: Simd>(r: V2s<T>, f: V2s<T>) -> F64s<T> {
         r.cross(f)
     }
     #[inline(always)]
-    fn spin_velocity_lanes(w: F64s, r: V2s) -> V2s {
+    fn spin_velocity_lanes<T: Simd>(w: F64s<T>, r: V2s<T>) -> V2s<T> {
         V2s {
             x: -w * r.y,
             y: w * r.x,
@@ -302,11 +302,11 @@ impl Dim for D3 {
         w.cross(r)
     }
     #[inline(always)]
-    fn cross_lanes(r: V3s, f: V3s) -> V3s {
+    fn cross_lanes<T: Simd>(r: V3s<T>, f: V3s<T>) -> V3s<T> {
         r.cross(f)
     }
     #[inline(always)]
-    fn spin_velocity_lanes(w: V3s, r: V3s) -> V3s {
+    fn spin_velocity_lanes<T: Simd>(w: V3s<T>, r: V3s<T>) -> V3s<T> {
         w.cross(r)
     }
     /// q <- exp(w dt / 2) q, renormalised: exact for a constant spin over the step.

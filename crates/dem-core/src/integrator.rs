@@ -25,7 +25,9 @@
 use crate::dim::{AngularLanes, Dim, Vector, VectorLanes};
 use crate::energy::StepSums;
 use crate::error::StepError;
-use crate::lanes::{F64s, Lanes, Mask, Simd, LANES};
+#[cfg(target_arch = "x86_64")]
+use crate::lanes::{Avx2, Avx512};
+use crate::lanes::{F64s, Isa, Lanes, Mask, Simd, LANES};
 use crate::particles::Fixity;
 use crate::periodic::Periodic;
 
@@ -72,7 +74,7 @@ pub(crate) struct PassParams<D: Dim> {
     /// second-order accurate.
     pub first: bool,
     /// The lane token when the pass may use vector instructions.
-    pub lanes: Option<Simd>,
+    pub lanes: Option<Isa>,
 }
 
 /// The columns a pass reads and writes.
@@ -468,39 +470,49 @@ struct LaneGuards<D: Dim> {
 /// a = F / m + g, v += kick a, x += dt v (and the same for spins and moments), with the
 /// arithmetic of [`integrate_chunk`]'s one-by-one path, so the same bits. Positions that leave
 /// a periodic box are wrapped one by one, as there.
-fn leapfrog_lanes<D: Dim>(t: Simd, c: PassColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        /// Compiled for AVX-512.
-        #[target_feature(enable = "avx512f,avx512vl")]
-        fn wide<D: Dim>(t: Simd, c: PassColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
-            leapfrog_lanes_body(t, c, prm, kick)
+fn leapfrog_lanes<D: Dim>(isa: Isa, c: PassColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
+    match isa {
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512(t) => {
+            /// Compiled for AVX-512.
+            #[target_feature(enable = "avx512f,avx512vl")]
+            fn wide<D: Dim>(t: Avx512, c: PassColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
+                leapfrog_lanes_body(t, c, prm, kick)
+            }
+            // SAFETY: the token exists only when the CPU has AVX-512F and VL.
+            unsafe { wide(t, c, prm, kick) }
         }
-        // SAFETY: the token exists only when the CPU has AVX-512F and VL.
-        unsafe { wide(t, c, prm, kick) }
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2(t) => {
+            /// Compiled for AVX2.
+            #[target_feature(enable = "avx2")]
+            fn wide<D: Dim>(t: Avx2, c: PassColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
+                leapfrog_lanes_body(t, c, prm, kick)
+            }
+            // SAFETY: the token exists only when the CPU has AVX2.
+            unsafe { wide(t, c, prm, kick) }
+        }
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    leapfrog_lanes_body(t, c, prm, kick)
 }
 
 #[inline(always)]
-fn leapfrog_lanes_body<D: Dim>(t: Simd, c: PassColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
-    type V<D> = VectorLanes<D>;
-    type W<D> = AngularLanes<D>;
+fn leapfrog_lanes_body<D: Dim, T: Simd>(t: T, c: PassColumns<'_, D>, prm: &PassParams<D>, kick: f64) -> LaneGuards<D> {
+    type V<D, T> = VectorLanes<D, T>;
+    type W<D, T> = AngularLanes<D, T>;
     let (dt, one) = (t.splat(prm.dt), t.splat(1.0));
-    let (kick, gravity) = (t.splat(kick), V::<D>::splat(t, prm.gravity));
+    let (kick, gravity) = (t.splat(kick), V::<D, T>::splat(t, prm.gravity));
     let mut max_move2 = t.splat(0.0);
-    let mut guard = V::<D>::splat(t, D::Vector::ZERO);
-    let mut angular_guard = W::<D>::splat(t, D::Angular::ZERO);
+    let mut guard = V::<D, T>::splat(t, D::Vector::ZERO);
+    let mut angular_guard = W::<D, T>::splat(t, D::Angular::ZERO);
     let mut orientations_finite = true;
     let (lo, hi) = prm.periodic.bounds();
     let n = c.position.len();
     for at in (0..n).step_by(LANES) {
         let inv_m = one / F64s::load(t, c.mass, at);
-        let a = V::<D>::load(t, c.force, at) * inv_m + gravity;
-        let v = V::<D>::load(t, c.velocity, at) + a * kick;
+        let a = V::<D, T>::load(t, c.force, at) * inv_m + gravity;
+        let v = V::<D, T>::load(t, c.velocity, at) + a * kick;
         let dx = v * dt;
-        let x = V::<D>::load(t, c.position, at) + dx;
+        let x = V::<D, T>::load(t, c.position, at) + dx;
         max_move2 = dx.norm_squared().max(max_move2);
         v.store_at(c.velocity, at);
         x.store_at(c.position, at);
@@ -513,7 +525,7 @@ fn leapfrog_lanes_body<D: Dim>(t: Simd, c: PassColumns<'_, D>, prm: &PassParams<
             for i in at..at + LANES {
                 wrap_one(&prm.periodic, &mut c.position[i], None);
             }
-            V::<D>::load(t, c.position, at)
+            V::<D, T>::load(t, c.position, at)
         } else {
             x
         };
@@ -521,8 +533,8 @@ fn leapfrog_lanes_body<D: Dim>(t: Simd, c: PassColumns<'_, D>, prm: &PassParams<
         if !prm.rotation {
             continue;
         }
-        let al = W::<D>::load(t, c.moment, at) * (one / F64s::load(t, c.inertia, at));
-        let w = W::<D>::load(t, c.angular_velocity, at) + al * kick;
+        let al = W::<D, T>::load(t, c.moment, at) * (one / F64s::load(t, c.inertia, at));
+        let w = W::<D, T>::load(t, c.angular_velocity, at) + al * kick;
         w.store_at(c.angular_velocity, at);
         angular_guard = angular_guard + al + w;
         if prm.orientation {

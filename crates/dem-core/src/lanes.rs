@@ -1,17 +1,19 @@
 //! Lanes: [`LANES`] values of one quantity side by side, so that a kernel evaluates that many
-//! contacts with one instruction per operation.
+//! contacts with a few instructions per operation.
 //!
-//! On x86-64 a lane value is one AVX-512 register and every operation one instruction; the
-//! lane types can only be made through a [`Simd`] token, which exists only when the CPU has
-//! AVX-512 ([`Simd::detect`]), and a kernel using them is compiled for AVX-512 by a
-//! `#[target_feature]` function (see dem-contact's kernel). Elsewhere the same types are
-//! arrays and [`Simd::detect`] says there is nothing to gain.
+//! A lane value is made only through a token of an instruction set that this CPU runs
+//! ([`Isa::detect`]): [`Avx512`] (one 512-bit register per lane value, one instruction per
+//! operation) or [`Avx2`] (two 256-bit registers, two instructions), both on x86-64. The
+//! lane types are generic over the token ([`Simd`]); a kernel written once over `T: Simd`
+//! is compiled for each instruction set by a `#[target_feature]` function per token (see
+//! dem-contact's kernel). Elsewhere there is no token and [`Isa::detect`] says so.
 //!
 //! Every lane is computed with exactly the scalar operation (no fused multiply-add, no
 //! reassociation; `sqrt` and division are correctly rounded in both), so lane `l` of a lane
-//! computation equals, bit for bit, the scalar computation written in the same order.
-//! Branches become [`Mask::select`], which computes both sides and keeps one: a side that is
-//! not kept may hold an infinity or a NaN, never one that is kept.
+//! computation equals, bit for bit, the scalar computation written in the same order, and
+//! the two instruction sets give the same bits. Branches become [`Mask::select`], which
+//! computes both sides and keeps one: a side that is not kept may hold an infinity or a NaN,
+//! never one that is kept.
 
 use crate::dim::Vector;
 use glam::{DVec2, DVec3};
@@ -19,58 +21,111 @@ use std::fmt;
 use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 
 #[cfg(target_arch = "x86_64")]
-use std::arch::x86_64::*;
+mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod avx512;
+#[cfg(target_arch = "x86_64")]
+pub use avx2::Avx2;
+#[cfg(target_arch = "x86_64")]
+pub use avx512::Avx512;
 
-/// Number of lanes: eight f64, one AVX-512 register.
+/// Number of lanes: eight f64 (one AVX-512 register, two AVX2 registers).
 pub const LANES: usize = 8;
 
-/// Proof that this CPU runs the lane instructions; every lane value is made through one.
-#[derive(Copy, Clone, Debug, PartialEq, Eq)]
-pub struct Simd(());
+/// The operations an instruction set gives the lane types. Sealed: the only implementations
+/// are the tokens of this module, whose values exist only when the CPU runs them.
+mod backend {
+    use super::LANES;
+    use std::fmt;
 
-impl Simd {
-    /// The token when the CPU has AVX-512 (F, VL), nothing otherwise.
-    #[inline]
-    pub fn detect() -> Option<Simd> {
-        #[cfg(target_arch = "x86_64")]
-        {
-            use std::arch::is_x86_feature_detected as has;
-            if has!("avx512f") && has!("avx512vl") {
-                return Some(Simd(()));
-            }
-        }
-        None
+    /// One instruction set's registers and operations. Every method takes the token, whose
+    /// existence proves that the CPU has the instructions.
+    pub trait Backend: Copy + fmt::Debug + Send + Sync + 'static {
+        /// Eight f64.
+        type Reg: Copy;
+        /// Eight u32 element indices.
+        type Idx: Copy + fmt::Debug;
+        /// `v` in every lane.
+        fn set1(self, v: f64) -> Self::Reg;
+        /// Lane `l` from `a[l]`.
+        fn load8(self, a: &[f64; LANES]) -> Self::Reg;
+        /// Lane `l` to `a[l]`.
+        fn store8(self, r: Self::Reg, a: &mut [f64; LANES]);
+        /// Element-wise `+`.
+        fn add(self, a: Self::Reg, b: Self::Reg) -> Self::Reg;
+        /// Element-wise `-`.
+        fn sub(self, a: Self::Reg, b: Self::Reg) -> Self::Reg;
+        /// Element-wise `*`.
+        fn mul(self, a: Self::Reg, b: Self::Reg) -> Self::Reg;
+        /// Element-wise `/`.
+        fn div(self, a: Self::Reg, b: Self::Reg) -> Self::Reg;
+        /// Element-wise square root.
+        fn sqrt(self, a: Self::Reg) -> Self::Reg;
+        /// The sign bit flipped.
+        fn neg(self, a: Self::Reg) -> Self::Reg;
+        /// The larger of `a` and `b`, `b` where either is NaN or both are zeros (the x86
+        /// instruction's rule).
+        fn max_or_second(self, a: Self::Reg, b: Self::Reg) -> Self::Reg;
+        /// The smaller, with [`Backend::max_or_second`]'s rule.
+        fn min_or_second(self, a: Self::Reg, b: Self::Reg) -> Self::Reg;
+        /// Bit `l` set where lane `l` satisfies the comparison predicate `P` (`_CMP_*`).
+        fn cmp<const P: i32>(self, a: Self::Reg, b: Self::Reg) -> u8;
+        /// `yes` in the lanes whose bit is set in `m`, `no` in the others.
+        fn blend(self, m: u8, no: Self::Reg, yes: Self::Reg) -> Self::Reg;
+        /// The indices `at`.
+        fn load_idx(self, at: [u32; LANES]) -> Self::Idx;
+        /// The first and the second indices of eight pairs, `None` when one is `len` or more.
+        fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<(Self::Idx, Self::Idx)>;
+        /// Element `STRIDE * at[l] + offset` of the f64 at `base`, in lane `l`.
+        ///
+        /// # Safety
+        /// Every element read lies inside one allocation starting at `base`, and
+        /// `STRIDE * at[l] + offset` fits in i32.
+        unsafe fn gather<const STRIDE: u32>(self, base: *const f64, at: Self::Idx, offset: u32) -> Self::Reg;
+        /// The two columns of eight rows of two f64: column `k`'s lane `l` is `rows[2 l + k]`.
+        fn columns2(self, rows: &[f64; 2 * LANES]) -> [Self::Reg; 2];
+        /// The three columns of eight rows of three f64.
+        fn columns3(self, rows: &[f64; 3 * LANES]) -> [Self::Reg; 3];
+        /// The inverse of [`Backend::columns2`].
+        fn rows2(self, columns: [Self::Reg; 2], rows: &mut [f64; 2 * LANES]);
+        /// The inverse of [`Backend::columns3`].
+        fn rows3(self, columns: [Self::Reg; 3], rows: &mut [f64; 3 * LANES]);
     }
 
+    /// `at` when every index lies below `len`.
+    #[inline(always)]
+    pub fn checked<B: Backend>(b: B, at: [u32; LANES], len: usize) -> Option<B::Idx> {
+        at.iter().all(|&i| (i as usize) < len).then(|| b.load_idx(at))
+    }
+}
+
+use backend::Backend;
+
+/// An instruction set that runs the lane operations; a value of a type that implements it
+/// is the proof that this CPU has the instructions (made by [`Isa::detect`] or the token's
+/// own `detect`). Sealed: [`Avx512`] and [`Avx2`] are the implementations.
+pub trait Simd: Backend {
     /// `v` in every lane.
     #[inline(always)]
-    pub fn splat(self, v: f64) -> F64s {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: the token exists, so the CPU has AVX-512F.
-        return F64s(unsafe { _mm512_set1_pd(v) });
-        #[cfg(not(target_arch = "x86_64"))]
-        F64s([v; LANES])
+    fn splat(self, v: f64) -> F64s<Self> {
+        F64s(self.set1(v), self)
     }
 
     /// Lane `l` set to `a[l]`.
     #[inline(always)]
-    pub fn array(self, a: [f64; LANES]) -> F64s {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: AVX-512F (the token); the load reads the 8 values of `a`.
-        return F64s(unsafe { _mm512_loadu_pd(a.as_ptr()) });
-        #[cfg(not(target_arch = "x86_64"))]
-        F64s(a)
+    fn array(self, a: [f64; LANES]) -> F64s<Self> {
+        F64s(self.load8(&a), self)
     }
 
     /// Lane `l` set to `f(l)`.
     #[inline(always)]
-    pub fn from_fn(self, f: impl FnMut(usize) -> f64) -> F64s {
+    fn from_fn(self, f: impl FnMut(usize) -> f64) -> F64s<Self> {
         self.array(std::array::from_fn(f))
     }
 
     /// Lane `l` set when `f(l)`.
     #[inline(always)]
-    pub fn mask(self, f: impl FnMut(usize) -> bool) -> Mask {
+    fn mask(self, f: impl FnMut(usize) -> bool) -> Mask {
         let flags: [bool; LANES] = std::array::from_fn(f);
         Mask(flags.iter().enumerate().fold(0, |m, (l, &b)| m | (u8::from(b) << l)))
     }
@@ -80,46 +135,36 @@ impl Simd {
     /// # Panics
     /// When an index is `len` or more, or `len` is too long for 32-bit element offsets.
     #[inline(always)]
-    pub fn indices(self, at: [u32; LANES], len: usize) -> Indices {
+    fn indices(self, at: [u32; LANES], len: usize) -> Indices<Self> {
         check_gather_length(len);
-        if at.iter().any(|&i| i as usize >= len) {
-            outside(&at, len);
+        match backend::checked(self, at, len) {
+            Some(at) => Indices {
+                at,
+                below: len,
+                token: self,
+            },
+            None => outside(&at, len),
         }
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: AVX-512F (the token); the load reads the 8 values of `at`.
-        let at = unsafe { _mm256_loadu_si256(at.as_ptr().cast()) };
-        Indices { at, below: len }
     }
 
-    /// The first and the second indices of eight pairs, checked as [`Simd::indices`] checks
-    /// (read with one load when pairs of u32 are laid out as two words).
+    /// The first and the second indices of eight pairs, checked as [`Simd::indices`] checks.
     ///
     /// # Panics
     /// As [`Simd::indices`].
     #[inline(always)]
-    pub fn pair_indices(self, pairs: &[(u32, u32); LANES], len: usize) -> (Indices, Indices) {
-        #[cfg(target_arch = "x86_64")]
-        if std::mem::offset_of!((u32, u32), 0) == 0 && std::mem::offset_of!((u32, u32), 1) == 4 {
-            check_gather_length(len);
-            // SAFETY: AVX-512F and VL (the token); the load reads the 64 bytes of `pairs`,
-            // whose pair l is word 2l (first) and word 2l + 1 (second).
-            unsafe {
-                let both = _mm512_loadu_si512(pairs.as_ptr().cast());
-                let first = _mm512_cvtepi64_epi32(both);
-                let second = _mm512_cvtepi64_epi32(_mm512_srli_epi64::<32>(both));
-                let bound = _mm256_set1_epi32(len as i32);
-                let outside = _mm256_cmpge_epu32_mask(first, bound) | _mm256_cmpge_epu32_mask(second, bound);
-                if outside != 0 {
-                    self::outside(pairs, len);
-                }
-                let checked = |at| Indices { at, below: len };
-                return (checked(first), checked(second));
+    fn pair_indices(self, pairs: &[(u32, u32); LANES], len: usize) -> (Indices<Self>, Indices<Self>) {
+        check_gather_length(len);
+        match self.pairs_idx(pairs, len) {
+            Some((first, second)) => {
+                let checked = |at| Indices {
+                    at,
+                    below: len,
+                    token: self,
+                };
+                (checked(first), checked(second))
             }
+            None => outside(pairs, len),
         }
-        (
-            self.indices(pairs.map(|p| p.0), len),
-            self.indices(pairs.map(|p| p.1), len),
-        )
     }
 
     /// Asks the CPU to bring the cache line that holds `column[k]` (nothing when `k` is past
@@ -129,18 +174,83 @@ impl Simd {
     /// prefetcher follows only so many streams at once, and a batch that finds its lines
     /// already there does not stall on memory.
     #[inline(always)]
-    pub fn prefetch<T>(self, column: &[T], k: usize) {
+    fn prefetch<T>(self, column: &[T], k: usize) {
         if let Some(entry) = column.get(k) {
             #[cfg(target_arch = "x86_64")]
-            // SAFETY: a prefetch reads nothing into the program and never faults; the address
-            // is that of an entry of `column` anyway.
+            // SAFETY: a prefetch (SSE, which every x86-64 CPU has) reads nothing into the
+            // program and never faults; the address is that of an entry of `column` anyway.
             unsafe {
+                use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
                 _mm_prefetch::<_MM_HINT_T0>((entry as *const T).cast());
             }
             #[cfg(not(target_arch = "x86_64"))]
             let _ = entry;
         }
     }
+}
+
+/// The instruction set a lane kernel runs with: the best this CPU has.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Isa {
+    /// AVX-512 (F and VL).
+    #[cfg(target_arch = "x86_64")]
+    Avx512(Avx512),
+    /// AVX2, where the CPU has no AVX-512.
+    #[cfg(target_arch = "x86_64")]
+    Avx2(Avx2),
+}
+
+impl Isa {
+    /// The widest instruction set this CPU has, nothing where it has none of them.
+    #[inline]
+    pub fn detect() -> Option<Isa> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(t) = Avx512::detect() {
+                return Some(Isa::Avx512(t));
+            }
+            if let Some(t) = Avx2::detect() {
+                return Some(Isa::Avx2(t));
+            }
+        }
+        None
+    }
+
+    /// The instruction set's name, for reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512(_) => "AVX-512",
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2(_) => "AVX2",
+        }
+    }
+}
+
+/// Runs `body` with `t` bound to every lane token this CPU has, widest first (the body is
+/// expanded once per token type), and gives how many that was: for tests that a lane
+/// computation (a contact law's `force_lanes`, say) gives the scalar bits with each
+/// instruction set. `for_each_simd!(check)` calls the generic function `check(t)`.
+#[macro_export]
+macro_rules! for_each_simd {
+    (|$t:ident| $body:expr) => {{
+        let mut tokens = 0_usize;
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some($t) = $crate::lanes::Avx512::detect() {
+                $body;
+                tokens += 1;
+            }
+            if let Some($t) = $crate::lanes::Avx2::detect() {
+                $body;
+                tokens += 1;
+            }
+        }
+        tokens
+    }};
+    ($check:expr) => {
+        $crate::for_each_simd!(|t| $check(t))
+    };
 }
 
 // The panics of the checks below are kept out of line: a message formatted in place takes
@@ -176,12 +286,9 @@ fn check_gather_length(len: usize) {
     }
 }
 
-/// One f64 per lane.
+/// One f64 per lane, with the token of its instruction set.
 #[derive(Copy, Clone)]
-pub struct F64s(
-    #[cfg(target_arch = "x86_64")] __m512d,
-    #[cfg(not(target_arch = "x86_64"))] [f64; LANES],
-);
+pub struct F64s<T: Simd>(T::Reg, T);
 
 /// One flag per lane (bit `l` for lane `l`); the default has none set.
 #[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
@@ -190,108 +297,77 @@ pub struct Mask(u8);
 /// Indices of [`LANES`] entries, checked to lie below a length (see [`Simd::indices`]); a
 /// gather with them reads a column at least that long.
 #[derive(Copy, Clone, Debug)]
-pub struct Indices {
-    #[cfg(target_arch = "x86_64")]
-    at: __m256i,
-    #[cfg(not(target_arch = "x86_64"))]
-    at: [u32; LANES],
+pub struct Indices<T: Simd> {
+    at: T::Idx,
     below: usize,
+    token: T,
 }
 
-impl fmt::Debug for F64s {
+impl<T: Simd> fmt::Debug for F64s<T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         self.to_array().fmt(f)
     }
 }
 
-/// An element-wise binary operation: one AVX-512 instruction, or the scalar operation per lane.
-macro_rules! binary {
-    ($a:expr, $b:expr, $intrinsic:ident, $op:tt) => {{
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: a lane value exists only after the AVX-512 check (`Simd`).
-        return F64s(unsafe { $intrinsic($a.0, $b.0) });
-        #[cfg(not(target_arch = "x86_64"))]
-        F64s(std::array::from_fn(|l| $a.0[l] $op $b.0[l]))
-    }};
-}
-
-/// An element-wise comparison (ordered: false where either side is NaN, as `<` on f64).
-macro_rules! compare {
-    ($a:expr, $b:expr, $predicate:ident, $op:tt) => {{
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as in `binary!`.
-        return Mask(unsafe { _mm512_cmp_pd_mask::<$predicate>($a.0, $b.0) });
-        #[cfg(not(target_arch = "x86_64"))]
-        Mask((0..LANES).fold(0, |m, l| m | (u8::from($a.0[l] $op $b.0[l]) << l)))
-    }};
-}
-
-/// The larger (`>`) or smaller (`<`) of two lane values, the first where the second is NaN:
-/// the instruction keeps the second operand where either is NaN or both are zeros, and the
-/// selection restores the first where only the second is NaN.
+/// The larger (`max`) or smaller (`min`) of two lane values, the first where the second is
+/// NaN: the instruction keeps the second operand where either is NaN or both are zeros,
+/// and the selection restores the first where only the second is NaN.
 macro_rules! extreme {
-    ($a:expr, $b:expr, $intrinsic:ident, $op:tt) => {{
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as in `binary!`.
-        let picked = F64s(unsafe { $intrinsic($a.0, $b.0) });
-        #[cfg(not(target_arch = "x86_64"))]
-        let picked = F64s(std::array::from_fn(|l| if $a.0[l] $op $b.0[l] { $a.0[l] } else { $b.0[l] }));
+    ($a:expr, $b:expr, $op:ident) => {{
+        let picked = F64s($a.1.$op($a.0, $b.0), $a.1);
         $b.is_nan().select($a, picked)
     }};
 }
 
-impl F64s {
+// The comparison predicates (AVX's, the same for both instruction sets).
+const CMP_EQ_OQ: i32 = 0x00;
+const CMP_LT_OQ: i32 = 0x11;
+const CMP_LE_OQ: i32 = 0x12;
+const CMP_UNORD_Q: i32 = 0x03;
+
+impl<T: Simd> F64s<T> {
     /// The lanes as an array.
     #[inline(always)]
     pub fn to_array(self) -> [f64; LANES] {
-        #[cfg(target_arch = "x86_64")]
-        {
-            let mut a = [0.0; LANES];
-            // SAFETY: AVX-512F (a lane value exists); the store writes the 8 values of `a`.
-            unsafe { _mm512_storeu_pd(a.as_mut_ptr(), self.0) };
-            a
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        self.0
+        let mut a = [0.0; LANES];
+        self.1.store8(self.0, &mut a);
+        a
+    }
+    /// The token this lane value was made with.
+    #[inline(always)]
+    pub fn token(self) -> T {
+        self.1
     }
     /// Element-wise `sqrt`.
     #[inline(always)]
     pub fn sqrt(self) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as in `binary!`.
-        return F64s(unsafe { _mm512_sqrt_pd(self.0) });
-        #[cfg(not(target_arch = "x86_64"))]
-        F64s(self.0.map(f64::sqrt))
+        F64s(self.1.sqrt(self.0), self.1)
     }
     /// Element-wise maximum; where `o` is NaN, `self` (and where `self` is NaN, `o`), as
     /// `f64::max`. Of two zeros of opposite sign it keeps `o`.
     #[inline(always)]
     pub fn max(self, o: Self) -> Self {
-        extreme!(self, o, _mm512_max_pd, >)
+        extreme!(self, o, max_or_second)
     }
     /// Element-wise minimum, with [`F64s::max`]'s rules for NaN and zeros.
     #[inline(always)]
     pub fn min(self, o: Self) -> Self {
-        extreme!(self, o, _mm512_min_pd, <)
+        extreme!(self, o, min_or_second)
     }
     /// Lanes holding a NaN.
     #[inline(always)]
     pub fn is_nan(self) -> Mask {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as in `binary!`.
-        return Mask(unsafe { _mm512_cmp_pd_mask::<_CMP_UNORD_Q>(self.0, self.0) });
-        #[cfg(not(target_arch = "x86_64"))]
-        Mask((0..LANES).fold(0, |m, l| m | (u8::from(self.0[l].is_nan()) << l)))
+        Mask(self.1.cmp::<CMP_UNORD_Q>(self.0, self.0))
     }
-    /// Lanes where `self < o`.
+    /// Lanes where `self < o` (false where either is NaN, as `<` on f64).
     #[inline(always)]
     pub fn lt(self, o: Self) -> Mask {
-        compare!(self, o, _CMP_LT_OQ, <)
+        Mask(self.1.cmp::<CMP_LT_OQ>(self.0, o.0))
     }
     /// Lanes where `self <= o`.
     #[inline(always)]
     pub fn le(self, o: Self) -> Mask {
-        compare!(self, o, _CMP_LE_OQ, <=)
+        Mask(self.1.cmp::<CMP_LE_OQ>(self.0, o.0))
     }
     /// Lanes where `self > o`.
     #[inline(always)]
@@ -306,79 +382,12 @@ impl F64s {
     /// Lanes where `self == o`.
     #[inline(always)]
     pub fn eq(self, o: Self) -> Mask {
-        compare!(self, o, _CMP_EQ_OQ, ==)
-    }
-    /// The `N` columns of eight rows of `N` f64 (`rows` holds `M = 8 N`): column `k`'s lane
-    /// `l` is `rows[N l + k]`. N is 2 or 3.
-    #[inline(always)]
-    fn columns<const N: usize, const M: usize>(t: Simd, rows: &[f64; M]) -> [F64s; N] {
-        assert!(M == N * LANES && (N == 2 || N == 3));
-        #[cfg(target_arch = "x86_64")]
-        {
-            let _ = t;
-            // SAFETY: AVX-512F (the token); the loads read the M = 8 N values of `rows`.
-            unsafe {
-                let part = |p: usize| _mm512_loadu_pd(rows.as_ptr().add(LANES * p));
-                let pick = |at: [i64; LANES]| _mm512_loadu_si512(at.as_ptr().cast());
-                if N == 2 {
-                    // Positions 0..8 of the index pick from the first register, 8..16 the second.
-                    let (a, b) = (part(0), part(1));
-                    let x = _mm512_permutex2var_pd(a, pick([0, 2, 4, 6, 8, 10, 12, 14]), b);
-                    let y = _mm512_permutex2var_pd(a, pick([1, 3, 5, 7, 9, 11, 13, 15]), b);
-                    return std::array::from_fn(|k| F64s([x, y][k]));
-                }
-                // Three registers: the first two give the lanes below 16, the third the rest.
-                let (a, b, c) = (part(0), part(1), part(2));
-                let x = _mm512_permutex2var_pd(a, pick([0, 3, 6, 9, 12, 15, 0, 0]), b);
-                let x = _mm512_permutex2var_pd(x, pick([0, 1, 2, 3, 4, 5, 10, 13]), c);
-                let y = _mm512_permutex2var_pd(a, pick([1, 4, 7, 10, 13, 0, 0, 0]), b);
-                let y = _mm512_permutex2var_pd(y, pick([0, 1, 2, 3, 4, 8, 11, 14]), c);
-                let z = _mm512_permutex2var_pd(a, pick([2, 5, 8, 11, 14, 0, 0, 0]), b);
-                let z = _mm512_permutex2var_pd(z, pick([0, 1, 2, 3, 4, 9, 12, 15]), c);
-                std::array::from_fn(|k| F64s([x, y, z][k]))
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        std::array::from_fn(|k| t.from_fn(|l| rows[N * l + k]))
-    }
-
-    /// The inverse of [`F64s::columns`]: writes `rows[N l + k]` from column `k`'s lane `l`.
-    #[inline(always)]
-    fn rows<const N: usize, const M: usize>(columns: [F64s; N], rows: &mut [f64; M]) {
-        assert!(M == N * LANES && (N == 2 || N == 3));
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: AVX-512F (a lane value exists); the stores write the M = 8 N values of `rows`.
-        unsafe {
-            let pick = |at: [i64; LANES]| _mm512_loadu_si512(at.as_ptr().cast());
-            let base = rows.as_mut_ptr();
-            let put = |p: usize, v: __m512d| _mm512_storeu_pd(base.add(LANES * p), v);
-            let (x, y) = (columns[0].0, columns[1].0);
-            if N == 2 {
-                put(0, _mm512_permutex2var_pd(x, pick([0, 8, 1, 9, 2, 10, 3, 11]), y));
-                put(1, _mm512_permutex2var_pd(x, pick([4, 12, 5, 13, 6, 14, 7, 15]), y));
-                return;
-            }
-            // x and y first (the first register picks from x at 0..8, y at 8..16), then z
-            // into the places left (z at 8..16 of the second pick).
-            let z = columns[N - 1].0;
-            let a = _mm512_permutex2var_pd(x, pick([0, 8, 0, 1, 9, 0, 2, 10]), y);
-            put(0, _mm512_permutex2var_pd(a, pick([0, 1, 8, 3, 4, 9, 6, 7]), z));
-            let b = _mm512_permutex2var_pd(x, pick([0, 3, 11, 0, 4, 12, 0, 5]), y);
-            put(1, _mm512_permutex2var_pd(b, pick([10, 1, 2, 11, 4, 5, 12, 7]), z));
-            let c = _mm512_permutex2var_pd(x, pick([13, 0, 6, 14, 0, 7, 15, 0]), y);
-            put(2, _mm512_permutex2var_pd(c, pick([0, 13, 2, 3, 14, 5, 6, 15]), z));
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        for (k, c) in columns.iter().enumerate() {
-            for (l, v) in c.0.iter().enumerate() {
-                rows[N * l + k] = *v;
-            }
-        }
+        Mask(self.1.cmp::<CMP_EQ_OQ>(self.0, o.0))
     }
 
     /// `col[at[l]]` in lane `l`.
     #[inline(always)]
-    pub fn gather(col: &[f64], at: Indices) -> Self {
+    pub fn gather(col: &[f64], at: Indices<T>) -> Self {
         Self::gather_strided::<1>(col.as_ptr(), col.len(), at, 0)
     }
     /// Element `stride * at[l] + offset` of the column of `rows` rows of `STRIDE` f64 at
@@ -387,73 +396,42 @@ impl F64s {
     /// # Panics
     /// When the column is shorter than the length the indices were checked against.
     #[inline(always)]
-    fn gather_strided<const STRIDE: u32>(base: *const f64, rows: usize, at: Indices, offset: u32) -> Self {
+    fn gather_strided<const STRIDE: u32>(base: *const f64, rows: usize, at: Indices<T>, offset: u32) -> Self {
         assert!(offset < STRIDE);
         if rows < at.below {
             gather_outside(rows, at.below);
         }
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: AVX-512F (a lane value's token made `at`). Every index is below
-        // `at.below <= rows`, so each element read lies inside the `rows * STRIDE` f64 at
-        // `base`, and `STRIDE * index + offset < 3 at.below` fits in i32 (checked when `at`
-        // was made).
-        unsafe {
-            let at = _mm256_mullo_epi32(at.at, _mm256_set1_epi32(STRIDE as i32));
-            let at = _mm256_add_epi32(at, _mm256_set1_epi32(offset as i32));
-            F64s(_mm512_i32gather_pd::<8>(at, base))
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            // SAFETY: as above, without the vector instructions.
-            let col = unsafe { std::slice::from_raw_parts(base, rows * STRIDE as usize) };
-            F64s(std::array::from_fn(|l| col[(at.at[l] * STRIDE + offset) as usize]))
-        }
+        let t = at.token;
+        // SAFETY: every index is below `at.below <= rows`, so each element read lies inside
+        // the `rows * STRIDE` f64 at `base`, and `STRIDE * index + offset < 3 at.below` fits
+        // in i32 (checked when `at` was made).
+        F64s(unsafe { t.gather::<STRIDE>(base, at.at, offset) }, t)
     }
 }
 
-impl Add for F64s {
-    type Output = F64s;
-    #[inline(always)]
-    fn add(self, o: F64s) -> F64s {
-        binary!(self, o, _mm512_add_pd, +)
-    }
+/// An element-wise binary operation.
+macro_rules! binary {
+    ($trait:ident, $method:ident) => {
+        impl<T: Simd> $trait for F64s<T> {
+            type Output = F64s<T>;
+            #[inline(always)]
+            fn $method(self, o: F64s<T>) -> F64s<T> {
+                F64s(self.1.$method(self.0, o.0), self.1)
+            }
+        }
+    };
 }
-impl Sub for F64s {
-    type Output = F64s;
-    #[inline(always)]
-    fn sub(self, o: F64s) -> F64s {
-        binary!(self, o, _mm512_sub_pd, -)
-    }
-}
-impl Mul for F64s {
-    type Output = F64s;
-    #[inline(always)]
-    fn mul(self, o: F64s) -> F64s {
-        binary!(self, o, _mm512_mul_pd, *)
-    }
-}
-impl Div for F64s {
-    type Output = F64s;
-    #[inline(always)]
-    fn div(self, o: F64s) -> F64s {
-        binary!(self, o, _mm512_div_pd, /)
-    }
-}
-impl Neg for F64s {
-    type Output = F64s;
+binary!(Add, add);
+binary!(Sub, sub);
+binary!(Mul, mul);
+binary!(Div, div);
+
+impl<T: Simd> Neg for F64s<T> {
+    type Output = F64s<T>;
     /// Flips the sign bit, as scalar negation does.
     #[inline(always)]
-    fn neg(self) -> F64s {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as in `binary!`.
-        return F64s(unsafe {
-            _mm512_castsi512_pd(_mm512_xor_si512(
-                _mm512_castpd_si512(self.0),
-                _mm512_set1_epi64(i64::MIN),
-            ))
-        });
-        #[cfg(not(target_arch = "x86_64"))]
-        F64s(self.0.map(|v| -v))
+    fn neg(self) -> F64s<T> {
+        F64s(self.1.neg(self.0), self.1)
     }
 }
 
@@ -465,8 +443,8 @@ impl Mask {
     }
     /// `yes` in the set lanes, `no` in the others.
     #[inline(always)]
-    pub fn select<T: Lanes>(self, yes: T, no: T) -> T {
-        T::select(self, yes, no)
+    pub fn select<T: Simd, L: Lanes<T>>(self, yes: L, no: L) -> L {
+        L::select(self, yes, no)
     }
     /// True when some lane is set.
     #[inline(always)]
@@ -508,15 +486,15 @@ impl Not for Mask {
 }
 
 /// Lanes of a [`Vector`] quantity: one lane per contact, each lane a `Scalar`.
-pub trait Lanes:
-    Copy + fmt::Debug + Add<Output = Self> + Sub<Output = Self> + Neg<Output = Self> + Mul<F64s, Output = Self>
+pub trait Lanes<T: Simd>:
+    Copy + fmt::Debug + Add<Output = Self> + Sub<Output = Self> + Neg<Output = Self> + Mul<F64s<T>, Output = Self>
 {
     /// The quantity of one lane.
     type Scalar: Vector;
     /// Lane `l` set to `v[l]`.
-    fn from_lanes(t: Simd, v: &[Self::Scalar; LANES]) -> Self;
+    fn from_lanes(t: T, v: &[Self::Scalar; LANES]) -> Self;
     /// `col[at[l]]` in lane `l`.
-    fn gather(col: &[Self::Scalar], at: Indices) -> Self;
+    fn gather(col: &[Self::Scalar], at: Indices<T>) -> Self;
     /// Writes lane `l` to `out[l]`.
     fn store(self, out: &mut [Self::Scalar; LANES]);
     /// The lanes, one scalar each.
@@ -527,19 +505,19 @@ pub trait Lanes:
         out
     }
     /// Scalar product per lane, summed over components in order as [`Vector::dot`] does.
-    fn dot(self, o: Self) -> F64s;
+    fn dot(self, o: Self) -> F64s<T>;
     /// `yes` in the lanes set in `m`, `no` in the others.
     fn select(m: Mask, yes: Self, no: Self) -> Self;
     /// Component `k` of every lane.
-    fn component(&self, k: usize) -> F64s;
+    fn component(&self, k: usize) -> F64s<T>;
     /// Sets component `k` of every lane.
-    fn set_component(&mut self, k: usize, c: F64s);
+    fn set_component(&mut self, k: usize, c: F64s<T>);
     /// `col[at + l]` in lane `l`.
     ///
     /// # Panics
     /// When `col` has fewer than `at + LANES` entries.
     #[inline(always)]
-    fn load(t: Simd, col: &[Self::Scalar], at: usize) -> Self {
+    fn load(t: T, col: &[Self::Scalar], at: usize) -> Self {
         Self::from_lanes(t, col[at..at + LANES].try_into().expect("LANES entries"))
     }
     /// Writes lane `l` to `col[at + l]`.
@@ -561,115 +539,111 @@ pub trait Lanes:
     }
     /// The same value in every lane.
     #[inline(always)]
-    fn splat(t: Simd, v: Self::Scalar) -> Self {
+    fn splat(t: T, v: Self::Scalar) -> Self {
         Self::from_lanes(t, &[v; LANES])
     }
     /// Squared norm per lane.
     #[inline(always)]
-    fn norm_squared(self) -> F64s {
+    fn norm_squared(self) -> F64s<T> {
         self.dot(self)
     }
 }
 
-impl Lanes for F64s {
+impl<T: Simd> Lanes<T> for F64s<T> {
     type Scalar = f64;
     #[inline(always)]
-    fn from_lanes(t: Simd, v: &[f64; LANES]) -> Self {
+    fn from_lanes(t: T, v: &[f64; LANES]) -> Self {
         t.array(*v)
     }
     #[inline(always)]
-    fn gather(col: &[f64], at: Indices) -> Self {
+    fn gather(col: &[f64], at: Indices<T>) -> Self {
         F64s::gather(col, at)
     }
     #[inline(always)]
     fn store(self, out: &mut [f64; LANES]) {
-        *out = self.to_array();
+        self.1.store8(self.0, out);
     }
     #[inline(always)]
-    fn dot(self, o: Self) -> F64s {
+    fn dot(self, o: Self) -> F64s<T> {
         self * o
     }
     #[inline(always)]
     fn select(m: Mask, yes: Self, no: Self) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as in `binary!`.
-        return F64s(unsafe { _mm512_mask_blend_pd(m.0, no.0, yes.0) });
-        #[cfg(not(target_arch = "x86_64"))]
-        F64s(std::array::from_fn(|l| if m.test(l) { yes.0[l] } else { no.0[l] }))
+        F64s(yes.1.blend(m.0, no.0, yes.0), yes.1)
     }
     #[inline(always)]
-    fn component(&self, _k: usize) -> F64s {
+    fn component(&self, _k: usize) -> F64s<T> {
         *self
     }
     #[inline(always)]
-    fn set_component(&mut self, _k: usize, c: F64s) {
+    fn set_component(&mut self, _k: usize, c: F64s<T>) {
         *self = c;
     }
 }
 
 /// Lanes of 2D vectors, one column per component.
 #[derive(Copy, Clone, Debug)]
-pub struct V2s {
+pub struct V2s<T: Simd> {
     /// x components.
-    pub x: F64s,
+    pub x: F64s<T>,
     /// y components.
-    pub y: F64s,
+    pub y: F64s<T>,
 }
 
 /// Lanes of 3D vectors, one column per component.
 #[derive(Copy, Clone, Debug)]
-pub struct V3s {
+pub struct V3s<T: Simd> {
     /// x components.
-    pub x: F64s,
+    pub x: F64s<T>,
     /// y components.
-    pub y: F64s,
+    pub y: F64s<T>,
     /// z components.
-    pub z: F64s,
+    pub z: F64s<T>,
 }
 
 /// Element-wise operators, lane access and the in-order dot product of a lane vector type.
 macro_rules! lane_vector {
-    ($t:ident, $scalar:ty, $n:literal, $($c:ident $k:literal),+) => {
-        impl Add for $t {
-            type Output = $t;
+    ($t:ident, $scalar:ty, $n:literal, $columns:ident, $rows:ident, $($c:ident $k:literal),+) => {
+        impl<T: Simd> Add for $t<T> {
+            type Output = $t<T>;
             #[inline(always)]
-            fn add(self, o: $t) -> $t {
+            fn add(self, o: $t<T>) -> $t<T> {
                 $t { $($c: self.$c + o.$c),+ }
             }
         }
-        impl Sub for $t {
-            type Output = $t;
+        impl<T: Simd> Sub for $t<T> {
+            type Output = $t<T>;
             #[inline(always)]
-            fn sub(self, o: $t) -> $t {
+            fn sub(self, o: $t<T>) -> $t<T> {
                 $t { $($c: self.$c - o.$c),+ }
             }
         }
-        impl Neg for $t {
-            type Output = $t;
+        impl<T: Simd> Neg for $t<T> {
+            type Output = $t<T>;
             #[inline(always)]
-            fn neg(self) -> $t {
+            fn neg(self) -> $t<T> {
                 $t { $($c: -self.$c),+ }
             }
         }
-        impl Mul<F64s> for $t {
-            type Output = $t;
+        impl<T: Simd> Mul<F64s<T>> for $t<T> {
+            type Output = $t<T>;
             #[inline(always)]
-            fn mul(self, s: F64s) -> $t {
+            fn mul(self, s: F64s<T>) -> $t<T> {
                 $t { $($c: self.$c * s),+ }
             }
         }
-        impl Lanes for $t {
+        impl<T: Simd> Lanes<T> for $t<T> {
             type Scalar = $scalar;
             #[inline(always)]
-            fn from_lanes(t: Simd, v: &[$scalar; LANES]) -> Self {
+            fn from_lanes(t: T, v: &[$scalar; LANES]) -> Self {
                 // glam's vectors are `repr(C)` rows of f64: eight rows are $n * 8 f64.
                 let rows = v.as_ptr().cast::<[f64; $n * LANES]>();
                 // SAFETY: the cast above.
-                let [$($c),+] = F64s::columns::<$n, { $n * LANES }>(t, unsafe { &*rows });
+                let [$($c),+] = t.$columns(unsafe { &*rows }).map(|r| F64s(r, t));
                 $t { $($c),+ }
             }
             #[inline(always)]
-            fn gather(col: &[$scalar], at: Indices) -> Self {
+            fn gather(col: &[$scalar], at: Indices<T>) -> Self {
                 // glam's vectors are `repr(C)` rows of f64.
                 let base = col.as_ptr().cast::<f64>();
                 $t { $($c: F64s::gather_strided::<$n>(base, col.len(), at, $k)),+ }
@@ -679,10 +653,10 @@ macro_rules! lane_vector {
                 // glam's vectors are `repr(C)` rows of f64: eight rows are $n * 8 f64.
                 let rows = out.as_mut_ptr().cast::<[f64; $n * LANES]>();
                 // SAFETY: the cast above.
-                F64s::rows::<$n, { $n * LANES }>([$(self.$c),+], unsafe { &mut *rows });
+                self.x.1.$rows([$(self.$c.0),+], unsafe { &mut *rows });
             }
             #[inline(always)]
-            fn dot(self, o: Self) -> F64s {
+            fn dot(self, o: Self) -> F64s<T> {
                 self.dot_in_order(o)
             }
             #[inline(always)]
@@ -690,42 +664,42 @@ macro_rules! lane_vector {
                 $t { $($c: m.select(yes.$c, no.$c)),+ }
             }
             #[inline(always)]
-            fn component(&self, k: usize) -> F64s {
+            fn component(&self, k: usize) -> F64s<T> {
                 [$(self.$c),+][k]
             }
             #[inline(always)]
-            fn set_component(&mut self, k: usize, v: F64s) {
+            fn set_component(&mut self, k: usize, v: F64s<T>) {
                 let parts = [$(&mut self.$c),+];
                 *parts[k] = v;
             }
         }
     };
 }
-lane_vector!(V2s, DVec2, 2, x 0, y 1);
-lane_vector!(V3s, DVec3, 3, x 0, y 1, z 2);
+lane_vector!(V2s, DVec2, 2, columns2, rows2, x 0, y 1);
+lane_vector!(V3s, DVec3, 3, columns3, rows3, x 0, y 1, z 2);
 
-impl V2s {
+impl<T: Simd> V2s<T> {
     /// x x' + y y', as glam sums.
     #[inline(always)]
-    fn dot_in_order(self, o: V2s) -> F64s {
+    fn dot_in_order(self, o: V2s<T>) -> F64s<T> {
         self.x * o.x + self.y * o.y
     }
     /// The 2D cross product per lane, r.x f.y - r.y f.x (as [`crate::D2`]'s).
     #[inline(always)]
-    pub fn cross(self, f: V2s) -> F64s {
+    pub fn cross(self, f: V2s<T>) -> F64s<T> {
         self.x * f.y - self.y * f.x
     }
 }
 
-impl V3s {
+impl<T: Simd> V3s<T> {
     /// x x' + y y' + z z', as glam sums.
     #[inline(always)]
-    fn dot_in_order(self, o: V3s) -> F64s {
+    fn dot_in_order(self, o: V3s<T>) -> F64s<T> {
         self.x * o.x + self.y * o.y + self.z * o.z
     }
     /// The cross product per lane, in glam's operand order.
     #[inline(always)]
-    pub fn cross(self, o: V3s) -> V3s {
+    pub fn cross(self, o: V3s<T>) -> V3s<T> {
         V3s {
             x: self.y * o.z - o.y * self.z,
             y: self.z * o.x - o.z * self.x,
@@ -743,12 +717,16 @@ mod tests {
         DVec3::new(t.sin() * 3.1, -t.cos() / 7.0, t * 1e-3 - 0.2)
     }
 
-    #[test]
-    fn lane_operations_equal_the_scalar_ones_bit_for_bit() {
-        let Some(t) = Simd::detect() else {
-            eprintln!("no AVX-512 here: the lane types are not used");
-            return;
-        };
+    /// Runs `check` with every token this CPU has; says so where it has none.
+    macro_rules! for_each_token {
+        ($check:ident) => {{
+            if crate::for_each_simd!($check) == 0 {
+                eprintln!("no lane instruction set here: the lane types are not used");
+            }
+        }};
+    }
+
+    fn operations_equal_the_scalar_ones<T: Simd>(t: T) {
         let col: Vec<DVec3> = (0..40).map(|l| sample(l) * (1.0 + l as f64)).collect();
         let at = t.indices(std::array::from_fn(|l| (5 * l as u32 + 3) % 40), col.len());
         let a = V3s::gather(&col, at);
@@ -799,14 +777,46 @@ mod tests {
     }
 
     #[test]
-    fn max_and_min_treat_nan_as_f64_does() {
-        let Some(t) = Simd::detect() else {
-            return;
-        };
+    fn lane_operations_equal_the_scalar_ones_bit_for_bit() {
+        for_each_token!(operations_equal_the_scalar_ones);
+    }
+
+    /// Rows to columns and back, every lane and component in its place; gathers of the
+    /// pairs' two indices.
+    fn transposes_and_pairs_keep_every_value_in_place<T: Simd>(t: T) {
+        let v3: [DVec3; LANES] = std::array::from_fn(|l| DVec3::new(l as f64, 10.0 + l as f64, 20.0 + l as f64));
+        let c3 = V3s::from_lanes(t, &v3);
+        let want = |k: usize| std::array::from_fn(|l| (10 * k + l) as f64);
+        assert_eq!([c3.x, c3.y, c3.z].map(F64s::to_array), [want(0), want(1), want(2)]);
+        assert_eq!(c3.to_lanes(), v3);
+        let v2: [DVec2; LANES] = std::array::from_fn(|l| DVec2::new(l as f64, 10.0 + l as f64));
+        let c2 = V2s::from_lanes(t, &v2);
+        assert_eq!([c2.x, c2.y].map(F64s::to_array), [want(0), want(1)]);
+        assert_eq!(c2.to_lanes(), v2);
+        let col: Vec<f64> = (0..20).map(|i| i as f64 * 1.5).collect();
+        let pairs: [(u32, u32); LANES] = std::array::from_fn(|l| (l as u32, 19 - 2 * l as u32));
+        let (i, j) = t.pair_indices(&pairs, col.len());
+        assert_eq!(F64s::gather(&col, i).to_array(), pairs.map(|p| col[p.0 as usize]));
+        assert_eq!(F64s::gather(&col, j).to_array(), pairs.map(|p| col[p.1 as usize]));
+        let m = t.mask(|l| l % 3 == 0);
+        let picked = m.select(t.splat(1.0), t.splat(-1.0)).to_array();
+        assert_eq!(picked, std::array::from_fn(|l| if l % 3 == 0 { 1.0 } else { -1.0 }));
+        assert_eq!(
+            (0..LANES).map(|l| m.test(l)).collect::<Vec<_>>(),
+            (0..LANES).map(|l| l % 3 == 0).collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn transposes_and_pair_indices_keep_every_value_in_place() {
+        for_each_token!(transposes_and_pairs_keep_every_value_in_place);
+    }
+
+    fn max_and_min_as_f64<T: Simd>(t: T) {
         let a = t.from_fn(|l| if l == 3 { f64::NAN } else { l as f64 - 4.0 });
         let nan = t.splat(f64::NAN);
-        type Case = (F64s, fn(f64) -> f64);
-        let cases: [Case; 3] = [
+        type Case<T> = (F64s<T>, fn(f64) -> f64);
+        let cases: [Case<T>; 3] = [
             (a.max(t.splat(0.0)), |v| v.max(0.0)),
             (a.min(t.splat(0.0)), |v| v.min(0.0)),
             (a.max(nan), |v| v.max(f64::NAN)),
@@ -821,24 +831,46 @@ mod tests {
             }
         }
         assert_eq!(a.max(t.splat(0.0)).to_array()[3], 0.0);
+        assert_eq!(a.is_nan(), t.mask(|l| l == 3));
+    }
+
+    #[test]
+    fn max_and_min_treat_nan_as_f64_does() {
+        for_each_token!(max_and_min_as_f64);
+    }
+
+    fn refuses_indices_outside<T: Simd>(t: T) {
+        let _ = t.indices([0, 1, 2, 3, 4, 0, 0, 0], 4);
     }
 
     #[test]
     #[should_panic(expected = "outside a column of 4")]
     fn indices_beyond_the_column_are_refused() {
-        let Some(t) = Simd::detect() else {
-            panic!("outside a column of 4 (no AVX-512 here; the check is the same)");
-        };
-        let _ = t.indices([0, 1, 2, 3, 4, 0, 0, 0], 4);
+        for_each_token!(refuses_indices_outside);
+        panic!("outside a column of 4 (no lane instruction set here; the check is the same)");
+    }
+
+    fn refuses_pairs_outside<T: Simd>(t: T) {
+        let pairs: [(u32, u32); LANES] = std::array::from_fn(|l| (l as u32, if l == 5 { 9 } else { 0 }));
+        let _ = t.pair_indices(&pairs, 9);
+    }
+
+    #[test]
+    #[should_panic(expected = "outside a column of 9")]
+    fn pair_indices_beyond_the_column_are_refused() {
+        for_each_token!(refuses_pairs_outside);
+        panic!("outside a column of 9 (no lane instruction set here)");
+    }
+
+    fn gathers_only_from_checked_columns<T: Simd>(t: T) {
+        let at = t.indices([0, 1, 2, 0, 1, 2, 0, 1], 5);
+        let _ = V3s::gather(&[DVec3::ONE; 3], at);
     }
 
     #[test]
     #[should_panic(expected = "a gather from 3 rows with indices below 5")]
     fn indices_gather_only_from_columns_as_long_as_checked() {
-        let Some(t) = Simd::detect() else {
-            panic!("a gather from 3 rows with indices below 5 (no AVX-512 here)");
-        };
-        let at = t.indices([0, 1, 2, 0, 1, 2, 0, 1], 5);
-        let _ = V3s::gather(&[DVec3::ONE; 3], at);
+        for_each_token!(gathers_only_from_checked_columns);
+        panic!("a gather from 3 rows with indices below 5 (no lane instruction set here)");
     }
 }

@@ -128,7 +128,7 @@ impl Periodic {
 
     /// [`Periodic::minimum_image`] in every lane, with the same comparisons and arithmetic.
     #[inline(always)]
-    pub fn minimum_image_lanes<L: Lanes>(&self, t: Simd, mut d: L) -> L {
+    pub fn minimum_image_lanes<T: Simd, L: Lanes<T>>(&self, t: T, mut d: L) -> L {
         for k in 0..L::Scalar::N {
             let (c, length) = (d.component(k), self.length[k]);
             if length == f64::INFINITY {
@@ -193,12 +193,8 @@ mod tests {
         assert!(!Periodic::NONE.is_periodic() && p.is_periodic());
     }
 
-    #[test]
-    fn lane_minimum_image_equals_the_scalar_one() {
-        use crate::lanes::{Lanes, Simd, V3s, LANES};
-        let Some(t) = Simd::detect() else {
-            return;
-        };
+    fn lane_minimum_image<T: crate::lanes::Simd>(t: T) {
+        use crate::lanes::{Lanes, V3s, LANES};
         let p = Periodic::NONE
             .with_axis(0, -1.0, 4.0)
             .unwrap()
@@ -213,6 +209,11 @@ mod tests {
             moved += usize::from(lanes[l] != d[l]);
         }
         assert!(moved >= 3, "the sample must cross half a period: {moved}");
+    }
+
+    #[test]
+    fn lane_minimum_image_equals_the_scalar_one() {
+        crate::for_each_simd!(lane_minimum_image);
     }
 
     #[test]

@@ -66,7 +66,7 @@ pub struct StageContext<'a, D: Dim> {
     pub moved: f64,
     /// The lane token when stages may use vector instructions
     /// ([`crate::WorldConfig::vector_lanes`] and a CPU that has them).
-    pub lanes: Option<crate::lanes::Simd>,
+    pub lanes: Option<crate::lanes::Isa>,
     /// True when the force buffers still hold the last evaluation's values and this stage
     /// must overwrite them: set every entry (forces, and moments when `rotation`) to zero
     /// before adding to it. Only the first stage of a cycle can see true, and only when it

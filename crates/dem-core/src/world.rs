@@ -6,7 +6,7 @@ use crate::energy::{EnergyLedger, EnergyReport, StepSums};
 use crate::error::{finite, finite_vector, non_negative, positive, InputError, StepError};
 use crate::grid::CellGrid;
 use crate::integrator::{integrate, verlet_drift, Integrator, Pass, PassColumns, PassParams};
-use crate::lanes::Simd;
+use crate::lanes::Isa;
 use crate::particles::{Fixity, ParticleDesc, Particles};
 use crate::periodic::Periodic;
 use crate::renumber::Renumbering;
@@ -640,9 +640,9 @@ impl<D: Dim> World<D> {
     }
 
     /// The lane token when the configuration asks for lanes and the CPU has them.
-    fn lanes(&self) -> Option<Simd> {
+    fn lanes(&self) -> Option<Isa> {
         if self.config.vector_lanes {
-            Simd::detect()
+            Isa::detect()
         } else {
             None
         }

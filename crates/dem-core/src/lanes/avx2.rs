@@ -1,0 +1,240 @@
+//! The AVX2 lane backend, for CPUs without AVX-512: a lane value is two 256-bit registers
+//! (lanes 0-3 and 4-7), every operation two instructions. The masks stay eight bits, as in
+//! AVX-512: a comparison's two register masks are packed (`movmsk`), a selection unpacks its
+//! bits back into register masks.
+
+use super::backend::{checked, Backend};
+use super::{Simd, LANES};
+use std::arch::x86_64::*;
+
+/// Proof that this CPU has AVX2; every AVX2 lane value is made through one.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub struct Avx2(());
+
+impl Avx2 {
+    /// The token when the CPU has AVX2, nothing otherwise.
+    #[inline]
+    pub fn detect() -> Option<Avx2> {
+        std::arch::is_x86_feature_detected!("avx2").then_some(Avx2(()))
+    }
+}
+
+impl Simd for Avx2 {}
+
+/// Lanes 0-3 and 4-7.
+type Pair = [__m256d; 2];
+
+/// `f` on both halves.
+#[inline(always)]
+fn each(a: Pair, f: impl Fn(__m256d) -> __m256d) -> Pair {
+    [f(a[0]), f(a[1])]
+}
+
+/// `f` on both halves of two operands.
+#[inline(always)]
+fn both(a: Pair, b: Pair, f: impl Fn(__m256d, __m256d) -> __m256d) -> Pair {
+    [f(a[0], b[0]), f(a[1], b[1])]
+}
+
+/// The register mask of four lanes whose flags are the bits of `m` at `bits` (all ones where
+/// set).
+#[inline(always)]
+fn lane_mask(m: u8, bits: [i64; 4]) -> __m256d {
+    // SAFETY: AVX2 (every caller holds the token).
+    unsafe {
+        let bits = _mm256_setr_epi64x(bits[0], bits[1], bits[2], bits[3]);
+        let set = _mm256_and_si256(_mm256_set1_epi64x(i64::from(m)), bits);
+        _mm256_castsi256_pd(_mm256_cmpeq_epi64(set, bits))
+    }
+}
+
+/// Four 2-component rows `[x0 y0 x1 y1]`, `[x2 y2 x3 y3]` as columns `[x0..x3]`, `[y0..y3]`.
+#[inline(always)]
+fn columns2_of_4(r0: __m256d, r1: __m256d) -> [__m256d; 2] {
+    // SAFETY: AVX2 (every caller holds the token).
+    unsafe {
+        // [x0 x2 x1 x3] and [y0 y2 y1 y3], then the middle lanes swapped.
+        let x = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpacklo_pd(r0, r1));
+        let y = _mm256_permute4x64_pd::<0b11_01_10_00>(_mm256_unpackhi_pd(r0, r1));
+        [x, y]
+    }
+}
+
+/// The inverse of [`columns2_of_4`].
+#[inline(always)]
+fn rows2_of_4(x: __m256d, y: __m256d) -> [__m256d; 2] {
+    // SAFETY: AVX2 (every caller holds the token).
+    unsafe {
+        // [x0 y0 x2 y2] and [x1 y1 x3 y3], then their low and high halves paired.
+        let (lo, hi) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
+        [_mm256_permute2f128_pd::<0x20>(lo, hi), _mm256_permute2f128_pd::<0x31>(lo, hi)]
+    }
+}
+
+/// Four 3-component rows `[x0 y0 z0 x1]`, `[y1 z1 x2 y2]`, `[z2 x3 y3 z3]` as columns.
+#[inline(always)]
+fn columns3_of_4(r0: __m256d, r1: __m256d, r2: __m256d) -> [__m256d; 3] {
+    // SAFETY: AVX2 (every caller holds the token).
+    unsafe {
+        let t0 = _mm256_blend_pd::<0b1100>(r0, r1); // [x0 y0 | x2 y2]
+        let t1 = _mm256_permute2f128_pd::<0x21>(r0, r2); // [z0 x1 | z2 x3]
+        let t2 = _mm256_blend_pd::<0b1100>(r1, r2); // [y1 z1 | y3 z3]
+        [
+            _mm256_shuffle_pd::<0b1010>(t0, t1),
+            _mm256_shuffle_pd::<0b0101>(t0, t2),
+            _mm256_shuffle_pd::<0b1010>(t1, t2),
+        ]
+    }
+}
+
+/// The inverse of [`columns3_of_4`].
+#[inline(always)]
+fn rows3_of_4(x: __m256d, y: __m256d, z: __m256d) -> [__m256d; 3] {
+    // SAFETY: AVX2 (every caller holds the token).
+    unsafe {
+        let t0 = _mm256_shuffle_pd::<0b0000>(x, y); // [x0 y0 | x2 y2]
+        let t1 = _mm256_shuffle_pd::<0b1010>(z, x); // [z0 x1 | z2 x3]
+        let t2 = _mm256_shuffle_pd::<0b1111>(y, z); // [y1 z1 | y3 z3]
+        [
+            _mm256_permute2f128_pd::<0x20>(t0, t1),
+            _mm256_blend_pd::<0b1100>(t2, t0),
+            _mm256_permute2f128_pd::<0x31>(t1, t2),
+        ]
+    }
+}
+
+// SAFETY (every method): the token exists, so the CPU has AVX2 (and AVX).
+impl Backend for Avx2 {
+    type Reg = Pair;
+    type Idx = __m256i;
+
+    #[inline(always)]
+    fn set1(self, v: f64) -> Pair {
+        let r = unsafe { _mm256_set1_pd(v) };
+        [r, r]
+    }
+    #[inline(always)]
+    fn load8(self, a: &[f64; LANES]) -> Pair {
+        // The loads read the 8 values of `a`.
+        unsafe { [_mm256_loadu_pd(a.as_ptr()), _mm256_loadu_pd(a.as_ptr().add(4))] }
+    }
+    #[inline(always)]
+    fn store8(self, r: Pair, a: &mut [f64; LANES]) {
+        // The stores write the 8 values of `a`.
+        unsafe {
+            _mm256_storeu_pd(a.as_mut_ptr(), r[0]);
+            _mm256_storeu_pd(a.as_mut_ptr().add(4), r[1]);
+        }
+    }
+    #[inline(always)]
+    fn add(self, a: Pair, b: Pair) -> Pair {
+        both(a, b, |a, b| unsafe { _mm256_add_pd(a, b) })
+    }
+    #[inline(always)]
+    fn sub(self, a: Pair, b: Pair) -> Pair {
+        both(a, b, |a, b| unsafe { _mm256_sub_pd(a, b) })
+    }
+    #[inline(always)]
+    fn mul(self, a: Pair, b: Pair) -> Pair {
+        both(a, b, |a, b| unsafe { _mm256_mul_pd(a, b) })
+    }
+    #[inline(always)]
+    fn div(self, a: Pair, b: Pair) -> Pair {
+        both(a, b, |a, b| unsafe { _mm256_div_pd(a, b) })
+    }
+    #[inline(always)]
+    fn sqrt(self, a: Pair) -> Pair {
+        each(a, |a| unsafe { _mm256_sqrt_pd(a) })
+    }
+    #[inline(always)]
+    fn neg(self, a: Pair) -> Pair {
+        each(a, |a| unsafe { _mm256_xor_pd(a, _mm256_set1_pd(-0.0)) })
+    }
+    #[inline(always)]
+    fn max_or_second(self, a: Pair, b: Pair) -> Pair {
+        both(a, b, |a, b| unsafe { _mm256_max_pd(a, b) })
+    }
+    #[inline(always)]
+    fn min_or_second(self, a: Pair, b: Pair) -> Pair {
+        both(a, b, |a, b| unsafe { _mm256_min_pd(a, b) })
+    }
+    #[inline(always)]
+    fn cmp<const P: i32>(self, a: Pair, b: Pair) -> u8 {
+        unsafe {
+            let lo = _mm256_movemask_pd(_mm256_cmp_pd::<P>(a[0], b[0]));
+            let hi = _mm256_movemask_pd(_mm256_cmp_pd::<P>(a[1], b[1]));
+            (lo | hi << 4) as u8
+        }
+    }
+    #[inline(always)]
+    fn blend(self, m: u8, no: Pair, yes: Pair) -> Pair {
+        let masks = [lane_mask(m, [1, 2, 4, 8]), lane_mask(m, [16, 32, 64, 128])];
+        unsafe {
+            [
+                _mm256_blendv_pd(no[0], yes[0], masks[0]),
+                _mm256_blendv_pd(no[1], yes[1], masks[1]),
+            ]
+        }
+    }
+    #[inline(always)]
+    fn load_idx(self, at: [u32; LANES]) -> __m256i {
+        // The load reads the 8 values of `at`.
+        unsafe { _mm256_loadu_si256(at.as_ptr().cast()) }
+    }
+    #[inline(always)]
+    fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<(__m256i, __m256i)> {
+        Some((
+            checked(self, pairs.map(|p| p.0), len)?,
+            checked(self, pairs.map(|p| p.1), len)?,
+        ))
+    }
+    #[inline(always)]
+    unsafe fn gather<const STRIDE: u32>(self, base: *const f64, at: __m256i, offset: u32) -> Pair {
+        // Within the caller's bounds (the contract).
+        unsafe {
+            let at = _mm256_mullo_epi32(at, _mm256_set1_epi32(STRIDE as i32));
+            let at = _mm256_add_epi32(at, _mm256_set1_epi32(offset as i32));
+            [
+                _mm256_i32gather_pd::<8>(base, _mm256_castsi256_si128(at)),
+                _mm256_i32gather_pd::<8>(base, _mm256_extracti128_si256::<1>(at)),
+            ]
+        }
+    }
+    #[inline(always)]
+    fn columns2(self, rows: &[f64; 2 * LANES]) -> [Pair; 2] {
+        // The loads read the 16 values of `rows`.
+        let r = unsafe { std::array::from_fn::<_, 4, _>(|p| _mm256_loadu_pd(rows.as_ptr().add(4 * p))) };
+        let ([x0, y0], [x1, y1]) = (columns2_of_4(r[0], r[1]), columns2_of_4(r[2], r[3]));
+        [[x0, x1], [y0, y1]]
+    }
+    #[inline(always)]
+    fn columns3(self, rows: &[f64; 3 * LANES]) -> [Pair; 3] {
+        // The loads read the 24 values of `rows`.
+        let r = unsafe { std::array::from_fn::<_, 6, _>(|p| _mm256_loadu_pd(rows.as_ptr().add(4 * p))) };
+        let [x0, y0, z0] = columns3_of_4(r[0], r[1], r[2]);
+        let [x1, y1, z1] = columns3_of_4(r[3], r[4], r[5]);
+        [[x0, x1], [y0, y1], [z0, z1]]
+    }
+    #[inline(always)]
+    fn rows2(self, [x, y]: [Pair; 2], rows: &mut [f64; 2 * LANES]) {
+        let [a, b] = rows2_of_4(x[0], y[0]);
+        let [c, d] = rows2_of_4(x[1], y[1]);
+        // The stores write the 16 values of `rows`.
+        unsafe {
+            for (p, r) in [a, b, c, d].into_iter().enumerate() {
+                _mm256_storeu_pd(rows.as_mut_ptr().add(4 * p), r);
+            }
+        }
+    }
+    #[inline(always)]
+    fn rows3(self, [x, y, z]: [Pair; 3], rows: &mut [f64; 3 * LANES]) {
+        let [a, b, c] = rows3_of_4(x[0], y[0], z[0]);
+        let [d, e, f] = rows3_of_4(x[1], y[1], z[1]);
+        // The stores write the 24 values of `rows`.
+        unsafe {
+            for (p, r) in [a, b, c, d, e, f].into_iter().enumerate() {
+                _mm256_storeu_pd(rows.as_mut_ptr().add(4 * p), r);
+            }
+        }
+    }
+}

@@ -308,7 +308,13 @@ mod tests {
         dem_core::for_each_simd!(|t| lanes_equal_scalar_with::<D, _>(t, draws, rules, tension, each));
     }
 
-    fn lanes_equal_scalar_with<D: Dim, T: Simd>(t: T, draws: &[Draw], rules: (usize, usize), tension: bool, each: bool) {
+    fn lanes_equal_scalar_with<D: Dim, T: Simd>(
+        t: T,
+        draws: &[Draw],
+        rules: (usize, usize),
+        tension: bool,
+        each: bool,
+    ) {
         let mats = materials(rules, tension);
         let vec = |c: [f64; 3]| D::from_3d(glam::DVec3::from_array(c));
         let inputs: [ContactInput<D>; LANES] = std::array::from_fn(|l| {

@@ -76,12 +76,22 @@ mod backend {
         fn load_idx(self, at: [u32; LANES]) -> Self::Idx;
         /// The first and the second indices of eight pairs, `None` when one is `len` or more.
         fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<(Self::Idx, Self::Idx)>;
-        /// Element `STRIDE * at[l] + offset` of the f64 at `base`, in lane `l`.
+        /// Element `at[l]` of the f64 at `base`, in lane `l`.
         ///
         /// # Safety
-        /// Every element read lies inside one allocation starting at `base`, and
-        /// `STRIDE * at[l] + offset` fits in i32.
-        unsafe fn gather<const STRIDE: u32>(self, base: *const f64, at: Self::Idx, offset: u32) -> Self::Reg;
+        /// Every element read lies inside one allocation starting at `base`, and every
+        /// index, times three, fits in i32.
+        unsafe fn gather(self, base: *const f64, at: Self::Idx) -> Self::Reg;
+        /// Rows `at[l]` of the rows of two f64 at `base`, as two columns (x, y).
+        ///
+        /// # Safety
+        /// As [`Backend::gather`], for both f64 of every row read.
+        unsafe fn gather_rows2(self, base: *const f64, at: Self::Idx) -> [Self::Reg; 2];
+        /// Rows `at[l]` of the rows of three f64 at `base`, as three columns (x, y, z).
+        ///
+        /// # Safety
+        /// As [`Backend::gather`], for the three f64 of every row read.
+        unsafe fn gather_rows3(self, base: *const f64, at: Self::Idx) -> [Self::Reg; 3];
         /// The two columns of eight rows of two f64: column `k`'s lane `l` is `rows[2 l + k]`.
         fn columns2(self, rows: &[f64; 2 * LANES]) -> [Self::Reg; 2];
         /// The three columns of eight rows of three f64.
@@ -119,6 +129,8 @@ pub trait Simd: Backend {
 
     /// Lane `l` set to `f(l)`.
     #[inline(always)]
+    // The token is the receiver, as for every lane constructor.
+    #[allow(clippy::wrong_self_convention)]
     fn from_fn(self, f: impl FnMut(usize) -> f64) -> F64s<Self> {
         self.array(std::array::from_fn(f))
     }
@@ -388,24 +400,24 @@ impl<T: Simd> F64s<T> {
     /// `col[at[l]]` in lane `l`.
     #[inline(always)]
     pub fn gather(col: &[f64], at: Indices<T>) -> Self {
-        Self::gather_strided::<1>(col.as_ptr(), col.len(), at, 0)
+        at.check_rows(col.len());
+        // SAFETY: every index is below `at.below <= col.len()` (checked when `at` was made
+        // and just above), and three times an index fits in i32 (checked when `at` was made).
+        F64s(unsafe { at.token.gather(col.as_ptr(), at.at) }, at.token)
     }
-    /// Element `stride * at[l] + offset` of the column of `rows` rows of `STRIDE` f64 at
-    /// `base`, in lane `l`.
+}
+
+impl<T: Simd> Indices<T> {
+    /// Refuses a gather from a column of `rows` rows, shorter than these indices were
+    /// checked against.
     ///
     /// # Panics
-    /// When the column is shorter than the length the indices were checked against.
+    /// When `rows < self.below`.
     #[inline(always)]
-    fn gather_strided<const STRIDE: u32>(base: *const f64, rows: usize, at: Indices<T>, offset: u32) -> Self {
-        assert!(offset < STRIDE);
-        if rows < at.below {
-            gather_outside(rows, at.below);
+    fn check_rows(&self, rows: usize) {
+        if rows < self.below {
+            gather_outside(rows, self.below);
         }
-        let t = at.token;
-        // SAFETY: every index is below `at.below <= rows`, so each element read lies inside
-        // the `rows * STRIDE` f64 at `base`, and `STRIDE * index + offset < 3 at.below` fits
-        // in i32 (checked when `at` was made).
-        F64s(unsafe { t.gather::<STRIDE>(base, at.at, offset) }, t)
     }
 }
 
@@ -603,7 +615,7 @@ pub struct V3s<T: Simd> {
 
 /// Element-wise operators, lane access and the in-order dot product of a lane vector type.
 macro_rules! lane_vector {
-    ($t:ident, $scalar:ty, $n:literal, $columns:ident, $rows:ident, $($c:ident $k:literal),+) => {
+    ($t:ident, $scalar:ty, $n:literal, $columns:ident, $rows:ident, $gather:ident, $($c:ident),+) => {
         impl<T: Simd> Add for $t<T> {
             type Output = $t<T>;
             #[inline(always)]
@@ -644,9 +656,14 @@ macro_rules! lane_vector {
             }
             #[inline(always)]
             fn gather(col: &[$scalar], at: Indices<T>) -> Self {
-                // glam's vectors are `repr(C)` rows of f64.
+                at.check_rows(col.len());
+                // glam's vectors are `repr(C)` rows of $n f64.
                 let base = col.as_ptr().cast::<f64>();
-                $t { $($c: F64s::gather_strided::<$n>(base, col.len(), at, $k)),+ }
+                // SAFETY: every index is below `at.below <= col.len()` (checked when `at` was
+                // made and just above), so every row read lies in `col`; $n times an index
+                // fits in i32 (checked when `at` was made).
+                let [$($c),+] = unsafe { at.token.$gather(base, at.at) }.map(|r| F64s(r, at.token));
+                $t { $($c),+ }
             }
             #[inline(always)]
             fn store(self, out: &mut [$scalar; LANES]) {
@@ -675,8 +692,8 @@ macro_rules! lane_vector {
         }
     };
 }
-lane_vector!(V2s, DVec2, 2, columns2, rows2, x 0, y 1);
-lane_vector!(V3s, DVec3, 3, columns3, rows3, x 0, y 1, z 2);
+lane_vector!(V2s, DVec2, 2, columns2, rows2, gather_rows2, x, y);
+lane_vector!(V3s, DVec3, 3, columns3, rows3, gather_rows3, x, y, z);
 
 impl<T: Simd> V2s<T> {
     /// x x' + y y', as glam sums.

@@ -24,16 +24,44 @@ impl Simd for Avx2 {}
 /// Lanes 0-3 and 4-7.
 type Pair = [__m256d; 2];
 
-/// `f` on both halves.
-#[inline(always)]
-fn each(a: Pair, f: impl Fn(__m256d) -> __m256d) -> Pair {
-    [f(a[0]), f(a[1])]
+// No closures around intrinsics here: a closure is a function of its own, compiled without
+// the kernel's target features, so the intrinsics in it would not be inlined.
+
+/// An intrinsic on both halves (of one operand or of two).
+macro_rules! halves {
+    ($f:ident, $a:expr) => {{
+        let a = $a;
+        [$f(a[0]), $f(a[1])]
+    }};
+    ($f:ident, $a:expr, $b:expr) => {{
+        let (a, b) = ($a, $b);
+        [$f(a[0], b[0]), $f(a[1], b[1])]
+    }};
 }
 
-/// `f` on both halves of two operands.
+/// Lanes 0-1 from `a` and `b`, 2-3 from `c` and `d` (one f64 at each).
+///
+/// # Safety
+/// AVX2; one f64 readable at each pointer.
 #[inline(always)]
-fn both(a: Pair, b: Pair, f: impl Fn(__m256d, __m256d) -> __m256d) -> Pair {
-    [f(a[0], b[0]), f(a[1], b[1])]
+unsafe fn four(a: *const f64, b: *const f64, c: *const f64, d: *const f64) -> __m256d {
+    unsafe {
+        let lo = _mm_loadh_pd(_mm_load_sd(a), b);
+        let hi = _mm_loadh_pd(_mm_load_sd(c), d);
+        _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(lo), hi)
+    }
+}
+
+/// x, y and z of the rows of three f64 at `a`, `b`, `c` and `d`, as columns.
+///
+/// # Safety
+/// AVX2; three f64 readable at each pointer.
+#[inline(always)]
+unsafe fn xyz_of_4(a: *const f64, b: *const f64, c: *const f64, d: *const f64) -> [__m256d; 3] {
+    unsafe {
+        let [x, y] = xy_of_4(a, b, c, d);
+        [x, y, four(a.add(2), b.add(2), c.add(2), d.add(2))]
+    }
 }
 
 /// The register mask of four lanes whose flags are the bits of `m` at `bits` (all ones where
@@ -45,6 +73,21 @@ fn lane_mask(m: u8, bits: [i64; 4]) -> __m256d {
         let bits = _mm256_setr_epi64x(bits[0], bits[1], bits[2], bits[3]);
         let set = _mm256_and_si256(_mm256_set1_epi64x(i64::from(m)), bits);
         _mm256_castsi256_pd(_mm256_cmpeq_epi64(set, bits))
+    }
+}
+
+/// The first two f64 at `a`, `b`, `c` and `d` (rows 0 to 3) as columns `[x0..x3]`,
+/// `[y0..y3]`: rows 0 and 2 in one register, 1 and 3 in another, then their low and high
+/// elements paired.
+///
+/// # Safety
+/// AVX2; two f64 readable at each pointer.
+#[inline(always)]
+unsafe fn xy_of_4(a: *const f64, b: *const f64, c: *const f64, d: *const f64) -> [__m256d; 2] {
+    unsafe {
+        let even = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(_mm_loadu_pd(a)), _mm_loadu_pd(c));
+        let odd = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(_mm_loadu_pd(b)), _mm_loadu_pd(d));
+        [_mm256_unpacklo_pd(even, odd), _mm256_unpackhi_pd(even, odd)]
     }
 }
 
@@ -67,7 +110,10 @@ fn rows2_of_4(x: __m256d, y: __m256d) -> [__m256d; 2] {
     unsafe {
         // [x0 y0 x2 y2] and [x1 y1 x3 y3], then their low and high halves paired.
         let (lo, hi) = (_mm256_unpacklo_pd(x, y), _mm256_unpackhi_pd(x, y));
-        [_mm256_permute2f128_pd::<0x20>(lo, hi), _mm256_permute2f128_pd::<0x31>(lo, hi)]
+        [
+            _mm256_permute2f128_pd::<0x20>(lo, hi),
+            _mm256_permute2f128_pd::<0x31>(lo, hi),
+        ]
     }
 }
 
@@ -106,7 +152,7 @@ fn rows3_of_4(x: __m256d, y: __m256d, z: __m256d) -> [__m256d; 3] {
 // SAFETY (every method): the token exists, so the CPU has AVX2 (and AVX).
 impl Backend for Avx2 {
     type Reg = Pair;
-    type Idx = __m256i;
+    type Idx = [u32; LANES];
 
     #[inline(always)]
     fn set1(self, v: f64) -> Pair {
@@ -128,35 +174,38 @@ impl Backend for Avx2 {
     }
     #[inline(always)]
     fn add(self, a: Pair, b: Pair) -> Pair {
-        both(a, b, |a, b| unsafe { _mm256_add_pd(a, b) })
+        unsafe { halves!(_mm256_add_pd, a, b) }
     }
     #[inline(always)]
     fn sub(self, a: Pair, b: Pair) -> Pair {
-        both(a, b, |a, b| unsafe { _mm256_sub_pd(a, b) })
+        unsafe { halves!(_mm256_sub_pd, a, b) }
     }
     #[inline(always)]
     fn mul(self, a: Pair, b: Pair) -> Pair {
-        both(a, b, |a, b| unsafe { _mm256_mul_pd(a, b) })
+        unsafe { halves!(_mm256_mul_pd, a, b) }
     }
     #[inline(always)]
     fn div(self, a: Pair, b: Pair) -> Pair {
-        both(a, b, |a, b| unsafe { _mm256_div_pd(a, b) })
+        unsafe { halves!(_mm256_div_pd, a, b) }
     }
     #[inline(always)]
     fn sqrt(self, a: Pair) -> Pair {
-        each(a, |a| unsafe { _mm256_sqrt_pd(a) })
+        unsafe { halves!(_mm256_sqrt_pd, a) }
     }
     #[inline(always)]
     fn neg(self, a: Pair) -> Pair {
-        each(a, |a| unsafe { _mm256_xor_pd(a, _mm256_set1_pd(-0.0)) })
+        unsafe {
+            let sign = _mm256_set1_pd(-0.0);
+            [_mm256_xor_pd(a[0], sign), _mm256_xor_pd(a[1], sign)]
+        }
     }
     #[inline(always)]
     fn max_or_second(self, a: Pair, b: Pair) -> Pair {
-        both(a, b, |a, b| unsafe { _mm256_max_pd(a, b) })
+        unsafe { halves!(_mm256_max_pd, a, b) }
     }
     #[inline(always)]
     fn min_or_second(self, a: Pair, b: Pair) -> Pair {
-        both(a, b, |a, b| unsafe { _mm256_min_pd(a, b) })
+        unsafe { halves!(_mm256_min_pd, a, b) }
     }
     #[inline(always)]
     fn cmp<const P: i32>(self, a: Pair, b: Pair) -> u8 {
@@ -177,40 +226,62 @@ impl Backend for Avx2 {
         }
     }
     #[inline(always)]
-    fn load_idx(self, at: [u32; LANES]) -> __m256i {
-        // The load reads the 8 values of `at`.
-        unsafe { _mm256_loadu_si256(at.as_ptr().cast()) }
+    fn load_idx(self, at: [u32; LANES]) -> [u32; LANES] {
+        at
     }
     #[inline(always)]
-    fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<(__m256i, __m256i)> {
+    fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<([u32; LANES], [u32; LANES])> {
         Some((
             checked(self, pairs.map(|p| p.0), len)?,
             checked(self, pairs.map(|p| p.1), len)?,
         ))
     }
     #[inline(always)]
-    unsafe fn gather<const STRIDE: u32>(self, base: *const f64, at: __m256i, offset: u32) -> Pair {
-        // Within the caller's bounds (the contract).
+    unsafe fn gather(self, base: *const f64, at: [u32; LANES]) -> Pair {
+        // Within the caller's bounds (the contract): element at[l] for every l.
         unsafe {
-            let at = _mm256_mullo_epi32(at, _mm256_set1_epi32(STRIDE as i32));
-            let at = _mm256_add_epi32(at, _mm256_set1_epi32(offset as i32));
-            [
-                _mm256_i32gather_pd::<8>(base, _mm256_castsi256_si128(at)),
-                _mm256_i32gather_pd::<8>(base, _mm256_extracti128_si256::<1>(at)),
-            ]
+            let e = at.map(|i| base.add(i as usize));
+            [four(e[0], e[1], e[2], e[3]), four(e[4], e[5], e[6], e[7])]
+        }
+    }
+    #[inline(always)]
+    unsafe fn gather_rows2(self, base: *const f64, at: [u32; LANES]) -> [Pair; 2] {
+        // Within the caller's bounds (the contract): the two f64 of row at[l].
+        unsafe {
+            let r = at.map(|i| base.add(2 * i as usize));
+            let ([x0, y0], [x1, y1]) = (xy_of_4(r[0], r[1], r[2], r[3]), xy_of_4(r[4], r[5], r[6], r[7]));
+            [[x0, x1], [y0, y1]]
+        }
+    }
+    #[inline(always)]
+    unsafe fn gather_rows3(self, base: *const f64, at: [u32; LANES]) -> [Pair; 3] {
+        // Within the caller's bounds (the contract): the three f64 of row at[l].
+        unsafe {
+            let r = at.map(|i| base.add(3 * i as usize));
+            let [x0, y0, z0] = xyz_of_4(r[0], r[1], r[2], r[3]);
+            let [x1, y1, z1] = xyz_of_4(r[4], r[5], r[6], r[7]);
+            [[x0, x1], [y0, y1], [z0, z1]]
         }
     }
     #[inline(always)]
     fn columns2(self, rows: &[f64; 2 * LANES]) -> [Pair; 2] {
         // The loads read the 16 values of `rows`.
-        let r = unsafe { std::array::from_fn::<_, 4, _>(|p| _mm256_loadu_pd(rows.as_ptr().add(4 * p))) };
+        let p = rows.as_ptr();
+        let mut r = [unsafe { _mm256_setzero_pd() }; 4];
+        for (k, r) in r.iter_mut().enumerate() {
+            *r = unsafe { _mm256_loadu_pd(p.add(4 * k)) };
+        }
         let ([x0, y0], [x1, y1]) = (columns2_of_4(r[0], r[1]), columns2_of_4(r[2], r[3]));
         [[x0, x1], [y0, y1]]
     }
     #[inline(always)]
     fn columns3(self, rows: &[f64; 3 * LANES]) -> [Pair; 3] {
         // The loads read the 24 values of `rows`.
-        let r = unsafe { std::array::from_fn::<_, 6, _>(|p| _mm256_loadu_pd(rows.as_ptr().add(4 * p))) };
+        let p = rows.as_ptr();
+        let mut r = [unsafe { _mm256_setzero_pd() }; 6];
+        for (k, r) in r.iter_mut().enumerate() {
+            *r = unsafe { _mm256_loadu_pd(p.add(4 * k)) };
+        }
         let [x0, y0, z0] = columns3_of_4(r[0], r[1], r[2]);
         let [x1, y1, z1] = columns3_of_4(r[3], r[4], r[5]);
         [[x0, x1], [y0, y1], [z0, z1]]

@@ -27,6 +27,20 @@ fn pick(at: [i64; LANES]) -> __m512i {
     unsafe { _mm512_loadu_si512(at.as_ptr().cast()) }
 }
 
+/// Element `STRIDE * at[l] + offset` of the f64 at `base`, in lane `l`.
+///
+/// # Safety
+/// AVX-512F; every element read lies inside one allocation starting at `base`, and
+/// `STRIDE * at[l] + offset` fits in i32.
+#[inline(always)]
+unsafe fn strided<const STRIDE: u32>(base: *const f64, at: __m256i, offset: u32) -> __m512d {
+    unsafe {
+        let at = _mm256_mullo_epi32(at, _mm256_set1_epi32(STRIDE as i32));
+        let at = _mm256_add_epi32(at, _mm256_set1_epi32(offset as i32));
+        _mm512_i32gather_pd::<8>(at, base)
+    }
+}
+
 // SAFETY (every method): the token exists, so the CPU has AVX-512F and VL.
 impl Backend for Avx512 {
     type Reg = __m512d;
@@ -111,12 +125,24 @@ impl Backend for Avx512 {
         }
     }
     #[inline(always)]
-    unsafe fn gather<const STRIDE: u32>(self, base: *const f64, at: __m256i, offset: u32) -> __m512d {
+    unsafe fn gather(self, base: *const f64, at: __m256i) -> __m512d {
+        // Within the caller's bounds (the contract).
+        unsafe { strided::<1>(base, at, 0) }
+    }
+    #[inline(always)]
+    unsafe fn gather_rows2(self, base: *const f64, at: __m256i) -> [__m512d; 2] {
+        // Within the caller's bounds (the contract).
+        unsafe { [strided::<2>(base, at, 0), strided::<2>(base, at, 1)] }
+    }
+    #[inline(always)]
+    unsafe fn gather_rows3(self, base: *const f64, at: __m256i) -> [__m512d; 3] {
         // Within the caller's bounds (the contract).
         unsafe {
-            let at = _mm256_mullo_epi32(at, _mm256_set1_epi32(STRIDE as i32));
-            let at = _mm256_add_epi32(at, _mm256_set1_epi32(offset as i32));
-            _mm512_i32gather_pd::<8>(at, base)
+            [
+                strided::<3>(base, at, 0),
+                strided::<3>(base, at, 1),
+                strided::<3>(base, at, 2),
+            ]
         }
     }
     #[inline(always)]
@@ -124,7 +150,10 @@ impl Backend for Avx512 {
         // The loads read the 16 values of `rows`. Positions 0..8 of an index pick from the
         // first register, 8..16 from the second.
         unsafe {
-            let (a, b) = (_mm512_loadu_pd(rows.as_ptr()), _mm512_loadu_pd(rows.as_ptr().add(LANES)));
+            let (a, b) = (
+                _mm512_loadu_pd(rows.as_ptr()),
+                _mm512_loadu_pd(rows.as_ptr().add(LANES)),
+            );
             let x = _mm512_permutex2var_pd(a, pick([0, 2, 4, 6, 8, 10, 12, 14]), b);
             let y = _mm512_permutex2var_pd(a, pick([1, 3, 5, 7, 9, 11, 13, 15]), b);
             [x, y]
@@ -152,7 +181,10 @@ impl Backend for Avx512 {
         unsafe {
             let base = rows.as_mut_ptr();
             _mm512_storeu_pd(base, _mm512_permutex2var_pd(x, pick([0, 8, 1, 9, 2, 10, 3, 11]), y));
-            _mm512_storeu_pd(base.add(LANES), _mm512_permutex2var_pd(x, pick([4, 12, 5, 13, 6, 14, 7, 15]), y));
+            _mm512_storeu_pd(
+                base.add(LANES),
+                _mm512_permutex2var_pd(x, pick([4, 12, 5, 13, 6, 14, 7, 15]), y),
+            );
         }
     }
     #[inline(always)]

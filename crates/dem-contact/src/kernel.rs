@@ -25,7 +25,7 @@
 //! its particles are in cache. Energy sums are per block, added in block order. With
 //! particles in spatial order (as a lattice, or after sorting by cell) few pairs cross.
 //!
-//! In phase 1, with a lane token ([`dem_core::lanes`], AVX-512), the geometry and the law of
+//! In phase 1, with a lane token ([`dem_core::lanes`]: AVX-512 or AVX2), the geometry and the law of
 //! eight consecutive pairs are computed together ([`ContactLaw::force_lanes`]), then the
 //! results are stored and added pair by pair in order as above; lane arithmetic is the scalar
 //! arithmetic, so the two ways give the same bits (`tests/parallel.rs` compares them). The

@@ -62,10 +62,11 @@
 //! Through a step with parallel regions the pool's other threads are kept awake, spinning
 //! between regions rather than sleeping (waking a thread costs more than most regions save).
 //!
-//! Where the CPU has AVX-512, the integration pass (its plain leapfrog path) and dem-contact's
-//! pair kernel work on eight particles or pairs per instruction ([`lanes`]); every lane is
-//! computed with the scalar operations in the scalar order, so the results are the same bits
-//! as one by one. [`WorldConfig::vector_lanes`] turns the lanes off, to check that.
+//! Where the CPU has AVX-512 or AVX2, the integration pass (its plain leapfrog path) and
+//! dem-contact's pair kernel work on eight particles or pairs at once ([`lanes`]: one
+//! AVX-512 instruction, or two AVX2 ones, per operation); every lane is computed with the
+//! scalar operations in the scalar order, so the results are the same bits as one by one,
+//! with either instruction set. [`WorldConfig::vector_lanes`] turns the lanes off, to check that.
 
 pub mod analytic;
 #[cfg(feature = "parallel")]

@@ -47,7 +47,7 @@ pub struct WorldConfig<D: Dim> {
     /// Largest overlap allowed between particles when they are created, as a fraction of the
     /// smaller radius, in [0, 1].
     pub max_initial_overlap: f64,
-    /// Use the CPU's vector instructions (AVX-512, see [`crate::lanes`]) for the integration
+    /// Use the CPU's vector instructions (AVX-512 or AVX2, see [`crate::lanes`]) for the integration
     /// pass and for stages that have a lane form (dem-contact's pair kernel) when it has them
     /// (default true). Results are the same bits either way, so this is a choice of how to
     /// run, as the thread count is, and restart files do not keep it; off is for checking

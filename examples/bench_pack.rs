@@ -147,6 +147,10 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
             n => format!(", sorted into cell order every {n} steps"),
         }
     );
+    println!(
+        "vector lanes          {}",
+        dem::core::lanes::Isa::detect().map_or("none (pairs one by one)", |isa| isa.name())
+    );
     println!("timed loop            {:.3} s", o.loop_s);
     println!("particle-steps/s      {rate:.4e}");
     println!("time per particle-step {:.2} ns", 1e9 / rate);

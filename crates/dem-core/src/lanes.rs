@@ -345,11 +345,6 @@ impl<T: Simd> F64s<T> {
         self.1.store8(self.0, &mut a);
         a
     }
-    /// The token this lane value was made with.
-    #[inline(always)]
-    pub fn token(self) -> T {
-        self.1
-    }
     /// Element-wise `sqrt`.
     #[inline(always)]
     pub fn sqrt(self) -> Self {

@@ -19,9 +19,10 @@
 //! disjoint particles, and a block's phase 2 starts only once the phase 1 of that block and of
 //! the blocks its arrivals come from are done, so the blocks run on rayon's threads (feature
 //! `parallel`) and results are bit-identical on 1, 2 or more threads. On several threads the
-//! tasks are claimed in order from one counter (all phase 1, then the wall pass run beside,
-//! then all phase 2): a thread that runs out of phase-1 work takes phase-2 work while the
-//! others finish theirs. On one thread a block's phase 2 runs right after its phase 1, while
+//! blocks are cut into one run of consecutive blocks per thread; each thread claims its own
+//! run's tasks first (all phase 1, then the wall pass run beside if no thread has taken it,
+//! then all phase 2), then what is left of the others': a thread keeps the same particles in
+//! both phases and in the integration pass, and one that runs out of work takes the rest. On one thread a block's phase 2 runs right after its phase 1, while
 //! its particles are in cache. Energy sums are per block, added in block order. With
 //! particles in spatial order (as a lattice, or after sorting by cell) few pairs cross.
 //!
@@ -558,11 +559,11 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     ///
     /// On one thread each block's phase 2 runs right after its phase 1, while its particles
     /// are in cache (the crossing pairs ending in a block all start in earlier blocks), and
-    /// `beside` runs last, not at all when a pair fails. On several, the threads claim tasks
-    /// in one order: every block's phase 1, then `beside`, then every block's phase 2, each
-    /// waiting for the phase 1 of its block and of the blocks its arrivals come from. A thread
-    /// done with phase 1 goes on with `beside` and the phase 2 of the blocks already done
-    /// while the others finish their last blocks. Either way every particle receives the same
+    /// `beside` runs last, not at all when a pair fails. On several, each thread claims the
+    /// tasks of its own run of blocks first ([`Claims`]): every phase 1, then `beside` (the
+    /// first thread there takes it), then every phase 2, each waiting for the phase 1 of its
+    /// block and of the blocks its arrivals come from. A thread done with its own tasks goes
+    /// on with the others' left over. Either way every particle receives the same
     /// terms in the same order.
     #[allow(clippy::too_many_arguments)]
     pub fn run<const PERIODIC: bool, const TRACK: bool, R: Send>(
@@ -590,13 +591,15 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         };
         #[cfg(feature = "parallel")]
         if count > 1 && rayon::current_num_threads() > 1 {
-            let (next, beside, result) = (AtomicUsize::new(0), Mutex::new(Some(beside)), Mutex::new(None));
-            let work = || run.claim_tasks::<PERIODIC, TRACK, R>(&next, &beside, &result);
+            let threads = rayon::current_num_threads();
+            let claims = Claims::new(count, threads);
+            let (beside, result) = (Mutex::new(Some(beside)), Mutex::new(None));
+            let work = |worker| run.claim_tasks::<PERIODIC, TRACK, R>(worker, &claims, &beside, &result);
             rayon::scope(|s| {
-                for _ in 1..rayon::current_num_threads() {
-                    s.spawn(|_| work());
+                for worker in 1..threads {
+                    s.spawn(move |_| work(worker));
                 }
-                work();
+                work(0);
             });
             run.add_energy_to(energy)?;
             return Ok(lock(&result).take().expect("one thread ran `beside`"));
@@ -610,6 +613,41 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         }
         run.add_energy_to(energy)?;
         Ok(beside())
+    }
+}
+
+/// The blocks' tasks as the threads claim them: the blocks cut into one run of consecutive
+/// blocks per thread, each thread claiming its own run's tasks first, in order, then the
+/// other runs' left over. So a thread works on the same particles in both phases, and in the
+/// integration pass, whose chunks rayon splits the same way (the first thread the first
+/// half): their rows stay in its core's cache instead of moving between the cores.
+#[cfg(feature = "parallel")]
+struct Claims {
+    runs: usize,
+    count: usize,
+    /// The next unclaimed block of each run, for phase 1 and phase 2.
+    next: [[AtomicUsize; Blocks::MAX]; 2],
+}
+
+#[cfg(feature = "parallel")]
+impl Claims {
+    fn new(count: usize, threads: usize) -> Self {
+        let runs = threads.clamp(1, count.max(1));
+        let start = |r: usize| AtomicUsize::new(r * count / runs);
+        Claims {
+            runs,
+            count,
+            next: std::array::from_fn(|_| std::array::from_fn(start)),
+        }
+    }
+
+    /// The next block whose task `phase` (0 or 1) `worker` takes: from its own run first.
+    fn claim(&self, phase: usize, worker: usize) -> Option<usize> {
+        (0..self.runs).find_map(|k| {
+            let r = (worker + k) % self.runs;
+            let b = self.next[phase][r].fetch_add(1, Ordering::Relaxed);
+            (b < (r + 1) * self.count / self.runs).then_some(b)
+        })
     }
 }
 
@@ -708,30 +746,28 @@ impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
         }
     }
 
-    /// Claims and runs tasks in order until none is left: phase 1 of every block, `beside`
-    /// (its result put in `result`), phase 2 of every block.
+    /// Claims and runs tasks as `worker` until none is left: phase 1 of every block,
+    /// `beside` (its result put in `result`) unless another thread took it, phase 2 of every
+    /// block, each phase from the worker's own run of blocks first.
     #[cfg(feature = "parallel")]
     fn claim_tasks<const PERIODIC: bool, const TRACK: bool, R>(
         &self,
-        next: &AtomicUsize,
+        worker: usize,
+        claims: &Claims,
         beside: &Mutex<Option<impl FnOnce() -> R>>,
         result: &Mutex<Option<R>>,
     ) {
-        let count = self.blocks.count();
-        loop {
-            match next.fetch_add(1, Ordering::Relaxed) {
-                t if t < count => self.phase_1::<PERIODIC, TRACK>(t),
-                t if t == count => {
-                    // Taken out first, so that the lock is not held while `beside` runs.
-                    let f = lock(beside).take();
-                    if let Some(f) = f {
-                        let r = f();
-                        *lock(result) = Some(r);
-                    }
-                }
-                t if t <= 2 * count => self.phase_2(t - count - 1),
-                _ => return,
-            }
+        while let Some(b) = claims.claim(0, worker) {
+            self.phase_1::<PERIODIC, TRACK>(b);
+        }
+        // Taken out first, so that the lock is not held while `beside` runs.
+        let f = lock(beside).take();
+        if let Some(f) = f {
+            let r = f();
+            *lock(result) = Some(r);
+        }
+        while let Some(b) = claims.claim(1, worker) {
+            self.phase_2(b);
         }
     }
 

@@ -24,15 +24,16 @@
 //! then all phase 2), then what is left of the others': a thread keeps the same particles in
 //! both phases and in the integration pass, and one that runs out of work takes the rest.
 //! On one thread a block's phase 2 runs right after its phase 1, while its particles are in
-//! cache. Energy sums are per block, added in block order. With
-//! particles in spatial order (as a lattice, or after sorting by cell) few pairs cross.
+//! cache. Energy sums are per block, added in block order. With particles in spatial order
+//! (as a lattice, or after sorting by cell) few pairs cross.
 //!
 //! In phase 1, with a lane token ([`dem_core::lanes`]: AVX-512 or AVX2), the geometry and
-//! the law of eight consecutive pairs are computed together ([`ContactLaw::force_lanes`]), then the
-//! results are stored and added pair by pair in order as above; lane arithmetic is the scalar
-//! arithmetic, so the two ways give the same bits (`tests/parallel.rs` compares them). The
-//! lane loop also prefetches the pair streams a few batches ahead: with a dozen columns in
-//! flight the hardware's prefetcher alone leaves the kernel waiting on memory at 1e6 particles.
+//! the law of eight consecutive pairs are computed together ([`ContactLaw::force_lanes`]),
+//! then the results are stored and added pair by pair in order as above; lane arithmetic is
+//! the scalar arithmetic, so the two ways give the same bits (`tests/parallel.rs` compares
+//! them). The lane loop also prefetches the pair streams a few batches ahead: with a dozen
+//! columns in flight the hardware's prefetcher alone leaves the kernel waiting on memory at
+//! 1e6 particles.
 
 use crate::blocks::Blocks;
 use crate::law::{ContactInput, ContactLanes, ContactLaw, ContactOutput};

@@ -131,6 +131,13 @@ struct PairGeometry<D: Dim, T: Simd> {
 /// by first particle, and a pair's second particle comes after its first, so no other pair
 /// adds to the held particle meanwhile. The sums are taken in the same order as in memory,
 /// so with the same bits.
+///
+/// When the sums start from zero, they are set to zero a stretch at a time just ahead of the
+/// first pair that reaches them, not in a pass of their own before the block: the pairs reach
+/// the particles in increasing order of their first index, and the second lies ahead of it,
+/// so every sum is zeroed before any term lands on it, while its cache line is being fetched
+/// for that term anyway. What no pair reaches is zeroed at the block's end ([`Self::finish`]).
+#[derive(Clone, Copy)]
 struct BlockSums<D: Dim> {
     /// The held particle (index in the block; none at first) and its force and moment.
     held: (usize, D::Vector, D::Angular),
@@ -138,16 +145,49 @@ struct BlockSums<D: Dim> {
     end: usize,
     /// Crossing pairs seen so far.
     crossing: usize,
+    /// The sums before this index in the block are ready for terms (zeroed when asked).
+    ready: usize,
 }
 
+/// A batch's forces on the second particles and moments on the first and second.
+type BatchLoads<'a, D> = (
+    &'a [<D as Dim>::Vector; LANES],
+    &'a [<D as Dim>::Angular; LANES],
+    &'a [<D as Dim>::Angular; LANES],
+);
+
+/// How many sums past the one a pair reaches are zeroed with it.
+const ZERO_AHEAD: usize = 64;
+
 impl<D: Dim> BlockSums<D> {
+    /// The sums of the block of `c`; with `zero`, they start from zero.
     #[inline(always)]
-    fn new<S>(c: &BlockColumns<'_, D, S>) -> Self {
+    fn new<S>(c: &BlockColumns<'_, D, S>, zero: bool) -> Self {
         BlockSums {
             held: (usize::MAX, D::Vector::ZERO, D::Angular::ZERO),
             end: c.first + c.out_force.len(),
             crossing: 0,
+            ready: if zero { 0 } else { c.out_force.len() },
         }
+    }
+
+    /// Makes sum `l` (an index in the block) ready for terms: zeroes the stretch from the
+    /// first not ready up to `l` and [`ZERO_AHEAD`] past it.
+    #[inline(always)]
+    fn make_ready<S>(&mut self, c: &mut BlockColumns<'_, D, S>, l: usize) {
+        if l >= self.ready {
+            let to = (l + ZERO_AHEAD).min(c.out_force.len());
+            c.zero_sums(self.ready..to);
+            self.ready = to;
+        }
+    }
+
+    /// Ends the block's pairs: writes the held sums back and zeroes what no pair reached.
+    #[inline(always)]
+    fn finish<S>(&mut self, c: &mut BlockColumns<'_, D, S>) {
+        self.flush(c);
+        c.zero_sums(self.ready..c.out_force.len());
+        self.ready = c.out_force.len();
     }
 
     /// Pair `(i, j)`, the next in pair order; when it touches, `(f, on_i, on_j)` are its
@@ -159,36 +199,77 @@ impl<D: Dim> BlockSums<D> {
         rotation: bool,
         (i, j): (usize, usize),
         touches: bool,
-        (f, on_i, on_j): (D::Vector, D::Angular, D::Angular),
+        loads: (D::Vector, D::Angular, D::Angular),
     ) {
         if touches {
-            let li = i - c.first;
-            if li != self.held.0 {
-                self.flush(c);
-                let m = c.out_moment.get(li).copied().unwrap_or(D::Angular::ZERO);
-                self.held = (li, c.out_force[li], m);
-            }
-            self.held.1 -= f;
-            self.held.2 -= on_i;
-            if j < self.end {
-                c.out_force[j - c.first] += f;
-                if rotation {
-                    c.out_moment[j - c.first] += on_j;
+            self.touching(c, rotation, (i, j), loads);
+        } else if j >= self.end {
+            self.set_aside(c, rotation, (additive_identity(), additive_identity()));
+        }
+    }
+
+    /// [`LANES`] touching pairs, the next in pair order, with their forces on the second
+    /// particles and their moments on both: [`Self::touching`] for each. Not inlined into the
+    /// lane loop, so that the held sums and the columns' bounds stay in registers here.
+    #[inline(never)]
+    fn touching_batch<S>(
+        &mut self,
+        c: &mut BlockColumns<'_, D, S>,
+        rotation: bool,
+        pairs: &[(u32, u32); LANES],
+        (force, on_i, on_j): BatchLoads<'_, D>,
+    ) {
+        // On a local copy, which the compiler keeps in registers.
+        let mut sums = *self;
+        for (l, &(i, j)) in pairs.iter().enumerate() {
+            sums.touching(c, rotation, (i as usize, j as usize), (force[l], on_i[l], on_j[l]));
+        }
+        *self = sums;
+    }
+
+    /// Touching pair `(i, j)`, the next in pair order, with force `f` on `j` and moments
+    /// `on_i`, `on_j`: taken off the held sums of `i`, added to `j` in the block, else set
+    /// aside.
+    #[inline(always)]
+    fn touching<S>(
+        &mut self,
+        c: &mut BlockColumns<'_, D, S>,
+        rotation: bool,
+        (i, j): (usize, usize),
+        (f, on_i, on_j): (D::Vector, D::Angular, D::Angular),
+    ) {
+        let li = i - c.first;
+        if li != self.held.0 {
+            self.flush(c);
+            self.make_ready(c, li);
+            let m = c.out_moment.get(li).copied().unwrap_or(D::Angular::ZERO);
+            self.held = (li, c.out_force[li], m);
+        }
+        self.held.1 -= f;
+        self.held.2 -= on_i;
+        // j > i >= first: j lies in the block exactly when its offset indexes the sums.
+        let lj = j - c.first;
+        if lj < c.out_force.len() {
+            self.make_ready(c, lj);
+            c.out_force[lj] += f;
+            if rotation {
+                if let Some(sum) = c.out_moment.get_mut(lj) {
+                    *sum += on_j;
                 }
             }
+        } else {
+            self.set_aside(c, rotation, (f, on_j));
         }
-        if j >= self.end {
-            let (f, on_j) = if touches {
-                (f, on_j)
-            } else {
-                (additive_identity(), additive_identity())
-            };
-            c.deferred_force[self.crossing] = f;
-            if rotation {
-                c.deferred_moment[self.crossing] = on_j;
-            }
-            self.crossing += 1;
+    }
+
+    /// Records the next crossing pair's force and moment on its second particle.
+    #[inline(always)]
+    fn set_aside<S>(&mut self, c: &mut BlockColumns<'_, D, S>, rotation: bool, (f, on_j): (D::Vector, D::Angular)) {
+        c.deferred_force[self.crossing] = f;
+        if rotation {
+            c.deferred_moment[self.crossing] = on_j;
         }
+        self.crossing += 1;
     }
 
     /// Writes the held sums back (nothing when none is held).
@@ -219,10 +300,14 @@ struct BlockColumns<'t, D: Dim, S> {
 }
 
 impl<D: Dim, S> BlockColumns<'_, D, S> {
-    /// Sets the block's particles' force and moment sums to zero.
-    fn zero_sums(&mut self) {
-        D::Vector::fill_zero(self.out_force);
-        D::Angular::fill_zero(self.out_moment);
+    /// Sets the force and moment sums of the block's particles `range` to zero. Not inlined:
+    /// rare, and so the pair loops' sums stay in registers.
+    #[inline(never)]
+    fn zero_sums(&mut self, range: std::ops::Range<usize>) {
+        if let Some(m) = self.out_moment.get_mut(range.clone()) {
+            D::Angular::fill_zero(m);
+        }
+        D::Vector::fill_zero(&mut self.out_force[range]);
     }
 }
 
@@ -314,9 +399,10 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     fn block_scalar<const PERIODIC: bool, const TRACK: bool>(
         &self,
         c: &mut BlockColumns<'_, D, L::State>,
+        zero: bool,
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
-        let mut sums = BlockSums::new(c);
+        let mut sums = BlockSums::new(c, zero);
         for k in 0..c.pairs.len() {
             let (i, j) = c.pairs[k];
             let touch = self.contact::<PERIODIC, TRACK>(
@@ -330,7 +416,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             let loads = (c.force[k], mi, mj);
             sums.pair(c, self.rotation, (i as usize, j as usize), touch.is_some(), loads);
         }
-        sums.flush(c);
+        sums.finish(c);
         Ok(energy)
     }
 
@@ -385,10 +471,11 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         &self,
         t: T,
         c: &mut BlockColumns<'_, D, L::State>,
+        zero: bool,
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
         let mat = self.particles.material();
-        let mut sums = BlockSums::new(c);
+        let mut sums = BlockSums::new(c, zero);
         for (index, batch) in c.pairs.chunks(LANES).enumerate() {
             let start = index * LANES;
             let len = batch.len();
@@ -429,13 +516,20 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 c.state[start..start + LANES].copy_from_slice(&state);
                 c.touching[start..start + LANES].fill(true);
                 c.force[start..start + LANES].copy_from_slice(&force);
+                if TRACK {
+                    for l in 0..LANES {
+                        book_terms(&mut energy, strain[l], friction[l], viscous[l]);
+                    }
+                }
+                sums.touching_batch(c, self.rotation, &pairs, (&force, &on_i, &on_j));
+                continue;
             }
             for (l, &(i, j)) in batch.iter().enumerate() {
                 let (k, i, j) = (start + l, i as usize, j as usize);
-                let touches = whole || g.touch.test(l);
+                let touches = g.touch.test(l);
                 if !touches {
                     separate(&mut c.state[k], &mut c.touching[k], &mut c.force[k]);
-                } else if !whole {
+                } else {
                     if too_deep.test(l) {
                         let input = g.input.inputs()[l];
                         let approach = -input.relative_velocity.dot(input.normal);
@@ -446,14 +540,14 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                     c.state[k] = state[l];
                     c.touching[k] = true;
                     c.force[k] = force[l];
-                }
-                if TRACK && touches {
-                    book_terms(&mut energy, strain[l], friction[l], viscous[l]);
+                    if TRACK {
+                        book_terms(&mut energy, strain[l], friction[l], viscous[l]);
+                    }
                 }
                 sums.pair(c, self.rotation, (i, j), touches, (force[l], on_i[l], on_j[l]));
             }
         }
-        sums.flush(c);
+        sums.finish(c);
         Ok(energy)
     }
 
@@ -464,8 +558,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         &self,
         t: Avx512,
         c: &mut BlockColumns<'_, D, L::State>,
+        zero: bool,
     ) -> Result<StageEnergy, StepError> {
-        self.block_lanes::<PERIODIC, TRACK, _>(t, c)
+        self.block_lanes::<PERIODIC, TRACK, _>(t, c, zero)
     }
 
     /// [`Self::block_lanes`] compiled for AVX2.
@@ -475,28 +570,26 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         &self,
         t: Avx2,
         c: &mut BlockColumns<'_, D, L::State>,
+        zero: bool,
     ) -> Result<StageEnergy, StepError> {
-        self.block_lanes::<PERIODIC, TRACK, _>(t, c)
+        self.block_lanes::<PERIODIC, TRACK, _>(t, c, zero)
     }
 
-    /// Phase 1 for one block (with `zero`, its sums set to zero first): in lanes when the
+    /// Phase 1 for one block (with `zero`, its sums start from zero): in lanes when the
     /// kernel has the token, else pair by pair.
     fn block_pairs<const PERIODIC: bool, const TRACK: bool>(
         &self,
         c: &mut BlockColumns<'_, D, L::State>,
         zero: bool,
     ) -> Result<StageEnergy, StepError> {
-        if zero {
-            c.zero_sums();
-        }
         match self.simd {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the token exists only when the CPU has AVX-512F and VL.
-            Some(Isa::Avx512(t)) => unsafe { self.block_lanes_avx512::<PERIODIC, TRACK>(t, c) },
+            Some(Isa::Avx512(t)) => unsafe { self.block_lanes_avx512::<PERIODIC, TRACK>(t, c, zero) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the token exists only when the CPU has AVX2.
-            Some(Isa::Avx2(t)) => unsafe { self.block_lanes_avx2::<PERIODIC, TRACK>(t, c) },
-            None => self.block_scalar::<PERIODIC, TRACK>(c),
+            Some(Isa::Avx2(t)) => unsafe { self.block_lanes_avx2::<PERIODIC, TRACK>(t, c, zero) },
+            None => self.block_scalar::<PERIODIC, TRACK>(c, zero),
         }
     }
 
@@ -554,10 +647,10 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     }
 
     /// Evaluates every pair of `table` (indexed by `blocks`) and adds the forces and moments
-    /// to `out`, block by block; with `zero`, each block first sets its particles' sums to
-    /// zero. `deferred` is scratch for what the crossing pairs set aside. `beside` is other
-    /// work that touches none of these (the wall contacts' first pass); its result is
-    /// returned.
+    /// to `out`, block by block; with `zero`, each block's sums start from zero (zeroed as its
+    /// pairs reach them, [`BlockSums`]). `deferred` is scratch for what the crossing pairs set
+    /// aside. `beside` is other work that touches none of these (the wall contacts' first
+    /// pass); its result is returned.
     ///
     /// On one thread each block's phase 2 runs right after its phase 1, while its particles
     /// are in cache (the crossing pairs ending in a block all start in earlier blocks), and

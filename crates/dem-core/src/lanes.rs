@@ -179,25 +179,27 @@ pub trait Simd: Backend {
         }
     }
 
-    /// Asks the CPU to bring the cache line that holds `column[k]` (nothing when `k` is past
-    /// the end) into its caches, without waiting for it: a hint that changes no value.
+    /// Asks the CPU to bring the cache line that holds `column[k]` into its caches, without
+    /// waiting for it: a hint that changes no value. Past the end of `column` it asks for a
+    /// line the program may not own, which is harmless: a prefetch never faults and returns
+    /// nothing, so no bounds check is spent on it.
     ///
     /// For the streams a kernel walks in order (pairs, contact states): the hardware's own
     /// prefetcher follows only so many streams at once, and a batch that finds its lines
     /// already there does not stall on memory.
     #[inline(always)]
     fn prefetch<T>(self, column: &[T], k: usize) {
-        if let Some(entry) = column.get(k) {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: a prefetch (SSE, which every x86-64 CPU has) reads nothing into the
-            // program and never faults; the address is that of an entry of `column` anyway.
-            unsafe {
-                use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-                _mm_prefetch::<_MM_HINT_T0>((entry as *const T).cast());
-            }
-            #[cfg(not(target_arch = "x86_64"))]
-            let _ = entry;
+        // An address only, never dereferenced.
+        let entry = column.as_ptr().wrapping_add(k);
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: a prefetch (SSE, which every x86-64 CPU has) reads nothing into the program
+        // and never faults, whatever the address.
+        unsafe {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            _mm_prefetch::<_MM_HINT_T0>(entry.cast());
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = entry;
     }
 }
 
@@ -872,6 +874,30 @@ mod tests {
     fn pair_indices_beyond_the_column_are_refused() {
         for_each_token!(refuses_pairs_outside);
         panic!("outside a column of 9 (no lane instruction set here)");
+    }
+
+    /// An index of the column's length or more, first or second of any pair, is refused; the
+    /// largest index within is taken.
+    fn checks_every_index_of_the_pairs<T: Simd>(t: T) {
+        for l in 0..LANES {
+            for second in [false, true] {
+                let with = |at: u32| {
+                    let mut pairs = [(1u32, 2u32); LANES];
+                    *(if second { &mut pairs[l].1 } else { &mut pairs[l].0 }) = at;
+                    t.pairs_idx(&pairs, 9).is_some()
+                };
+                assert!(with(8), "lane {l}, second {second}");
+                assert!(
+                    !with(9) && !with(1 << 31) && !with(u32::MAX),
+                    "lane {l}, second {second}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn pair_indices_are_checked_in_every_lane() {
+        for_each_token!(checks_every_index_of_the_pairs);
     }
 
     fn gathers_only_from_checked_columns<T: Simd>(t: T) {

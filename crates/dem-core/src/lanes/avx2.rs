@@ -231,10 +231,22 @@ impl Backend for Avx2 {
     }
     #[inline(always)]
     fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<([u32; LANES], [u32; LANES])> {
-        Some((
-            checked(self, pairs.map(|p| p.0), len)?,
-            checked(self, pairs.map(|p| p.1), len)?,
-        ))
+        let split = (pairs.map(|p| p.0), pairs.map(|p| p.1));
+        if std::mem::offset_of!((u32, u32), 0) != 0 || std::mem::offset_of!((u32, u32), 1) != 4 {
+            return Some((checked(self, split.0, len)?, checked(self, split.1, len)?));
+        }
+        // The largest of the sixteen indices, in registers: two loads of the 64 bytes of
+        // `pairs` (words 2l and 2l + 1 are pair l's), then halving maxima.
+        // SAFETY: AVX2 (the token); the loads read within `pairs`.
+        let largest = unsafe {
+            let at = pairs.as_ptr().cast::<__m256i>();
+            let m = _mm256_max_epu32(_mm256_loadu_si256(at), _mm256_loadu_si256(at.add(1)));
+            let m = _mm_max_epu32(_mm256_castsi256_si128(m), _mm256_extracti128_si256::<1>(m));
+            let m = _mm_max_epu32(m, _mm_shuffle_epi32::<0b01_00_11_10>(m));
+            let m = _mm_max_epu32(m, _mm_shuffle_epi32::<0b10_11_00_01>(m));
+            _mm_cvtsi128_si32(m) as u32
+        };
+        ((largest as usize) < len).then_some(split)
     }
     #[inline(always)]
     unsafe fn gather(self, base: *const f64, at: [u32; LANES]) -> Pair {

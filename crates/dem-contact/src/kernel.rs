@@ -115,7 +115,7 @@ fn additive_identity<V: Vector>() -> V {
 /// The geometry of [`LANES`] pairs, computed together.
 struct PairGeometry<D: Dim, T: Simd> {
     /// Lanes whose pair overlaps.
-    touch: Mask,
+    touch: Mask<T>,
     input: ContactLanes<D, T>,
     /// Lever arms from the centres to the contact point: arm_1 = l_1 n, arm_2 = -l_2 n.
     lever: (F64s<T>, F64s<T>),

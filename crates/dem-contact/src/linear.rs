@@ -195,7 +195,7 @@ impl Spread<'_> {
     }
     /// A flag in every lane.
     #[inline(always)]
-    fn flag<T: Simd>(&self, t: T, field: impl Fn(&LinearParams) -> bool) -> Mask {
+    fn flag<T: Simd>(&self, t: T, field: impl Fn(&LinearParams) -> bool) -> Mask<T> {
         match self {
             Spread::One(p) => t.mask(|_| field(p)),
             Spread::Each(p) => t.mask(|l| field(p[l])),

@@ -27,7 +27,7 @@ use crate::energy::StepSums;
 use crate::error::StepError;
 #[cfg(target_arch = "x86_64")]
 use crate::lanes::{Avx2, Avx512};
-use crate::lanes::{F64s, Isa, Lanes, Mask, Simd, LANES};
+use crate::lanes::{F64s, Isa, Lanes, Simd, LANES};
 use crate::particles::Fixity;
 use crate::periodic::Periodic;
 
@@ -516,8 +516,9 @@ fn leapfrog_lanes_body<D: Dim, T: Simd>(t: T, c: PassColumns<'_, D>, prm: &PassP
         max_move2 = dx.norm_squared().max(max_move2);
         v.store_at(c.velocity, at);
         x.store_at(c.position, at);
-        let mut outside = Mask::default();
-        for k in 0..D::DIM {
+        // No closure here (it would be compiled without the lanes' instruction set).
+        let mut outside = x.component(0).lt(t.splat(lo[0])) | x.component(0).ge(t.splat(hi[0]));
+        for k in 1..D::DIM {
             let xk = x.component(k);
             outside = outside | xk.lt(t.splat(lo[k])) | xk.ge(t.splat(hi[k]));
         }

@@ -45,6 +45,8 @@ mod backend {
         type Reg: Copy;
         /// Eight u32 element indices.
         type Idx: Copy + fmt::Debug;
+        /// Eight lane flags, as the comparisons give them and the selections take them.
+        type Bits: Copy;
         /// `v` in every lane.
         fn set1(self, v: f64) -> Self::Reg;
         /// Lane `l` from `a[l]`.
@@ -68,10 +70,20 @@ mod backend {
         fn max_or_second(self, a: Self::Reg, b: Self::Reg) -> Self::Reg;
         /// The smaller, with [`Backend::max_or_second`]'s rule.
         fn min_or_second(self, a: Self::Reg, b: Self::Reg) -> Self::Reg;
-        /// Bit `l` set where lane `l` satisfies the comparison predicate `P` (`_CMP_*`).
-        fn cmp<const P: i32>(self, a: Self::Reg, b: Self::Reg) -> u8;
-        /// `yes` in the lanes whose bit is set in `m`, `no` in the others.
-        fn blend(self, m: u8, no: Self::Reg, yes: Self::Reg) -> Self::Reg;
+        /// Lane `l` flagged where it satisfies the comparison predicate `P` (`_CMP_*`).
+        fn cmp<const P: i32>(self, a: Self::Reg, b: Self::Reg) -> Self::Bits;
+        /// `yes` in the flagged lanes of `m`, `no` in the others.
+        fn blend(self, m: Self::Bits, no: Self::Reg, yes: Self::Reg) -> Self::Reg;
+        /// Lane `l` flagged where bit `l` of `m` is set.
+        fn bits_from_u8(self, m: u8) -> Self::Bits;
+        /// Bit `l` set where lane `l` is flagged.
+        fn bits_to_u8(self, m: Self::Bits) -> u8;
+        /// Lanes flagged in both.
+        fn bits_and(self, a: Self::Bits, b: Self::Bits) -> Self::Bits;
+        /// Lanes flagged in either.
+        fn bits_or(self, a: Self::Bits, b: Self::Bits) -> Self::Bits;
+        /// Lanes not flagged.
+        fn bits_not(self, a: Self::Bits) -> Self::Bits;
         /// The indices `at`.
         fn load_idx(self, at: [u32; LANES]) -> Self::Idx;
         /// The first and the second indices of eight pairs, `None` when one is `len` or more.
@@ -137,9 +149,10 @@ pub trait Simd: Backend {
 
     /// Lane `l` set when `f(l)`.
     #[inline(always)]
-    fn mask(self, f: impl FnMut(usize) -> bool) -> Mask {
+    fn mask(self, f: impl FnMut(usize) -> bool) -> Mask<Self> {
         let flags: [bool; LANES] = std::array::from_fn(f);
-        Mask(flags.iter().enumerate().fold(0, |m, (l, &b)| m | (u8::from(b) << l)))
+        let bits = flags.iter().enumerate().fold(0, |m, (l, &b)| m | (u8::from(b) << l));
+        Mask(self.bits_from_u8(bits), self)
     }
 
     /// Indices into a column of `len` entries, checked to lie below `len`.
@@ -304,9 +317,10 @@ fn check_gather_length(len: usize) {
 #[derive(Copy, Clone)]
 pub struct F64s<T: Simd>(T::Reg, T);
 
-/// One flag per lane (bit `l` for lane `l`); the default has none set.
-#[derive(Copy, Clone, Debug, Default, PartialEq, Eq)]
-pub struct Mask(u8);
+/// One flag per lane, in the instruction set's own form (a comparison's result register on
+/// AVX2, eight bits on AVX-512), so that a selection takes a comparison's result as it is.
+#[derive(Copy, Clone)]
+pub struct Mask<T: Simd>(T::Bits, T);
 
 /// Indices of [`LANES`] entries, checked to lie below a length (see [`Simd::indices`]); a
 /// gather with them reads a column at least that long.
@@ -315,6 +329,12 @@ pub struct Indices<T: Simd> {
     at: T::Idx,
     below: usize,
     token: T,
+}
+
+impl<T: Simd> fmt::Debug for Mask<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "Mask({:#010b})", self.bits())
+    }
 }
 
 impl<T: Simd> fmt::Debug for F64s<T> {
@@ -365,33 +385,33 @@ impl<T: Simd> F64s<T> {
     }
     /// Lanes holding a NaN.
     #[inline(always)]
-    pub fn is_nan(self) -> Mask {
-        Mask(self.1.cmp::<CMP_UNORD_Q>(self.0, self.0))
+    pub fn is_nan(self) -> Mask<T> {
+        Mask(self.1.cmp::<CMP_UNORD_Q>(self.0, self.0), self.1)
     }
     /// Lanes where `self < o` (false where either is NaN, as `<` on f64).
     #[inline(always)]
-    pub fn lt(self, o: Self) -> Mask {
-        Mask(self.1.cmp::<CMP_LT_OQ>(self.0, o.0))
+    pub fn lt(self, o: Self) -> Mask<T> {
+        Mask(self.1.cmp::<CMP_LT_OQ>(self.0, o.0), self.1)
     }
     /// Lanes where `self <= o`.
     #[inline(always)]
-    pub fn le(self, o: Self) -> Mask {
-        Mask(self.1.cmp::<CMP_LE_OQ>(self.0, o.0))
+    pub fn le(self, o: Self) -> Mask<T> {
+        Mask(self.1.cmp::<CMP_LE_OQ>(self.0, o.0), self.1)
     }
     /// Lanes where `self > o`.
     #[inline(always)]
-    pub fn gt(self, o: Self) -> Mask {
+    pub fn gt(self, o: Self) -> Mask<T> {
         o.lt(self)
     }
     /// Lanes where `self >= o`.
     #[inline(always)]
-    pub fn ge(self, o: Self) -> Mask {
+    pub fn ge(self, o: Self) -> Mask<T> {
         o.le(self)
     }
     /// Lanes where `self == o`.
     #[inline(always)]
-    pub fn eq(self, o: Self) -> Mask {
-        Mask(self.1.cmp::<CMP_EQ_OQ>(self.0, o.0))
+    pub fn eq(self, o: Self) -> Mask<T> {
+        Mask(self.1.cmp::<CMP_EQ_OQ>(self.0, o.0), self.1)
     }
 
     /// `col[at[l]]` in lane `l`.
@@ -444,53 +464,58 @@ impl<T: Simd> Neg for F64s<T> {
     }
 }
 
-impl Mask {
+impl<T: Simd> Mask<T> {
+    /// Bit `l` set where lane `l` is.
+    #[inline(always)]
+    pub fn bits(self) -> u8 {
+        self.1.bits_to_u8(self.0)
+    }
     /// Whether lane `l` is set.
     #[inline(always)]
     pub fn test(self, l: usize) -> bool {
-        self.0 >> l & 1 == 1
+        self.bits() >> l & 1 == 1
     }
     /// `yes` in the set lanes, `no` in the others.
     #[inline(always)]
-    pub fn select<T: Simd, L: Lanes<T>>(self, yes: L, no: L) -> L {
+    pub fn select<L: Lanes<T>>(self, yes: L, no: L) -> L {
         L::select(self, yes, no)
     }
     /// True when some lane is set.
     #[inline(always)]
     pub fn any(self) -> bool {
-        self.0 != 0
+        self.bits() != 0
     }
     /// True when every lane is set.
     #[inline(always)]
     pub fn all(self) -> bool {
-        self.0 == u8::MAX
+        self.bits() == u8::MAX
     }
 }
 
-impl BitAnd for Mask {
-    type Output = Mask;
+impl<T: Simd> BitAnd for Mask<T> {
+    type Output = Mask<T>;
     /// Lanes set in both.
     #[inline(always)]
-    fn bitand(self, o: Mask) -> Mask {
-        Mask(self.0 & o.0)
+    fn bitand(self, o: Mask<T>) -> Mask<T> {
+        Mask(self.1.bits_and(self.0, o.0), self.1)
     }
 }
 
-impl BitOr for Mask {
-    type Output = Mask;
+impl<T: Simd> BitOr for Mask<T> {
+    type Output = Mask<T>;
     /// Lanes set in either.
     #[inline(always)]
-    fn bitor(self, o: Mask) -> Mask {
-        Mask(self.0 | o.0)
+    fn bitor(self, o: Mask<T>) -> Mask<T> {
+        Mask(self.1.bits_or(self.0, o.0), self.1)
     }
 }
 
-impl Not for Mask {
-    type Output = Mask;
+impl<T: Simd> Not for Mask<T> {
+    type Output = Mask<T>;
     /// Lanes not set.
     #[inline(always)]
-    fn not(self) -> Mask {
-        Mask(!self.0)
+    fn not(self) -> Mask<T> {
+        Mask(self.1.bits_not(self.0), self.1)
     }
 }
 
@@ -516,7 +541,7 @@ pub trait Lanes<T: Simd>:
     /// Scalar product per lane, summed over components in order as [`Vector::dot`] does.
     fn dot(self, o: Self) -> F64s<T>;
     /// `yes` in the lanes set in `m`, `no` in the others.
-    fn select(m: Mask, yes: Self, no: Self) -> Self;
+    fn select(m: Mask<T>, yes: Self, no: Self) -> Self;
     /// Component `k` of every lane.
     fn component(&self, k: usize) -> F64s<T>;
     /// Sets component `k` of every lane.
@@ -577,7 +602,7 @@ impl<T: Simd> Lanes<T> for F64s<T> {
         self * o
     }
     #[inline(always)]
-    fn select(m: Mask, yes: Self, no: Self) -> Self {
+    fn select(m: Mask<T>, yes: Self, no: Self) -> Self {
         F64s(yes.1.blend(m.0, no.0, yes.0), yes.1)
     }
     #[inline(always)]
@@ -674,7 +699,7 @@ macro_rules! lane_vector {
                 self.dot_in_order(o)
             }
             #[inline(always)]
-            fn select(m: Mask, yes: Self, no: Self) -> Self {
+            fn select(m: Mask<T>, yes: Self, no: Self) -> Self {
                 $t { $($c: m.select(yes.$c, no.$c)),+ }
             }
             #[inline(always)]
@@ -845,7 +870,7 @@ mod tests {
             }
         }
         assert_eq!(a.max(t.splat(0.0)).to_array()[3], 0.0);
-        assert_eq!(a.is_nan(), t.mask(|l| l == 3));
+        assert_eq!(a.is_nan().bits(), t.mask(|l| l == 3).bits());
     }
 
     #[test]
@@ -874,6 +899,28 @@ mod tests {
     fn pair_indices_beyond_the_column_are_refused() {
         for_each_token!(refuses_pairs_outside);
         panic!("outside a column of 9 (no lane instruction set here)");
+    }
+
+    /// Every mask of eight flags keeps its lanes through the logic and into a selection.
+    fn masks_keep_their_lanes<T: Simd>(t: T) {
+        for m in 0..=u8::MAX {
+            let a = t.mask(|l| m >> l & 1 == 1);
+            assert_eq!((a.bits(), (!a).bits(), a.any(), a.all()), (m, !m, m != 0, m == u8::MAX));
+            for o in [0, 0x5a, u8::MAX, m.rotate_left(3)] {
+                let b = t.mask(|l| o >> l & 1 == 1);
+                assert_eq!(((a & b).bits(), (a | b).bits()), (m & o, m | o), "{m:#x} {o:#x}");
+            }
+            let picked = a.select(t.splat(1.0), t.splat(-1.0)).to_array();
+            assert_eq!(
+                picked,
+                std::array::from_fn(|l| if m >> l & 1 == 1 { 1.0 } else { -1.0 })
+            );
+        }
+    }
+
+    #[test]
+    fn masks_keep_their_lanes_through_logic_and_selection() {
+        for_each_token!(masks_keep_their_lanes);
     }
 
     /// An index of the column's length or more, first or second of any pair, is refused; the

@@ -1,7 +1,9 @@
 //! The AVX2 lane backend, for CPUs without AVX-512: a lane value is two 256-bit registers
-//! (lanes 0-3 and 4-7), every operation two instructions. The masks stay eight bits, as in
-//! AVX-512: a comparison's two register masks are packed (`movmsk`), a selection unpacks its
-//! bits back into register masks.
+//! (lanes 0-3 and 4-7), every operation two instructions. A mask is the comparisons' two
+//! result registers (all ones in a lane that is set), which the selections take as they are;
+//! it becomes eight bits (`movmsk`) only where a kernel tests lanes one by one. (Packing every
+//! comparison to bits and unpacking it again for each selection cost about 60 instructions a
+//! batch of eight contacts in 3D.)
 
 use super::backend::{checked, Backend};
 use super::{Simd, LANES};
@@ -153,6 +155,7 @@ fn rows3_of_4(x: __m256d, y: __m256d, z: __m256d) -> [__m256d; 3] {
 impl Backend for Avx2 {
     type Reg = Pair;
     type Idx = [u32; LANES];
+    type Bits = Pair;
 
     #[inline(always)]
     fn set1(self, v: f64) -> Pair {
@@ -208,21 +211,39 @@ impl Backend for Avx2 {
         unsafe { halves!(_mm256_min_pd, a, b) }
     }
     #[inline(always)]
-    fn cmp<const P: i32>(self, a: Pair, b: Pair) -> u8 {
+    fn cmp<const P: i32>(self, a: Pair, b: Pair) -> Pair {
+        unsafe { [_mm256_cmp_pd::<P>(a[0], b[0]), _mm256_cmp_pd::<P>(a[1], b[1])] }
+    }
+    #[inline(always)]
+    fn blend(self, m: Pair, no: Pair, yes: Pair) -> Pair {
         unsafe {
-            let lo = _mm256_movemask_pd(_mm256_cmp_pd::<P>(a[0], b[0]));
-            let hi = _mm256_movemask_pd(_mm256_cmp_pd::<P>(a[1], b[1]));
-            (lo | hi << 4) as u8
+            [
+                _mm256_blendv_pd(no[0], yes[0], m[0]),
+                _mm256_blendv_pd(no[1], yes[1], m[1]),
+            ]
         }
     }
     #[inline(always)]
-    fn blend(self, m: u8, no: Pair, yes: Pair) -> Pair {
-        let masks = [lane_mask(m, [1, 2, 4, 8]), lane_mask(m, [16, 32, 64, 128])];
+    fn bits_from_u8(self, m: u8) -> Pair {
+        [lane_mask(m, [1, 2, 4, 8]), lane_mask(m, [16, 32, 64, 128])]
+    }
+    #[inline(always)]
+    fn bits_to_u8(self, m: Pair) -> u8 {
+        unsafe { (_mm256_movemask_pd(m[0]) | _mm256_movemask_pd(m[1]) << 4) as u8 }
+    }
+    #[inline(always)]
+    fn bits_and(self, a: Pair, b: Pair) -> Pair {
+        unsafe { halves!(_mm256_and_pd, a, b) }
+    }
+    #[inline(always)]
+    fn bits_or(self, a: Pair, b: Pair) -> Pair {
+        unsafe { halves!(_mm256_or_pd, a, b) }
+    }
+    #[inline(always)]
+    fn bits_not(self, a: Pair) -> Pair {
         unsafe {
-            [
-                _mm256_blendv_pd(no[0], yes[0], masks[0]),
-                _mm256_blendv_pd(no[1], yes[1], masks[1]),
-            ]
+            let ones = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+            [_mm256_xor_pd(a[0], ones), _mm256_xor_pd(a[1], ones)]
         }
     }
     #[inline(always)]

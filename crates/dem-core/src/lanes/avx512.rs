@@ -45,6 +45,7 @@ unsafe fn strided<const STRIDE: u32>(base: *const f64, at: __m256i, offset: u32)
 impl Backend for Avx512 {
     type Reg = __m512d;
     type Idx = __m256i;
+    type Bits = u8;
 
     #[inline(always)]
     fn set1(self, v: f64) -> __m512d {
@@ -99,6 +100,26 @@ impl Backend for Avx512 {
     #[inline(always)]
     fn blend(self, m: u8, no: __m512d, yes: __m512d) -> __m512d {
         unsafe { _mm512_mask_blend_pd(m, no, yes) }
+    }
+    #[inline(always)]
+    fn bits_from_u8(self, m: u8) -> u8 {
+        m
+    }
+    #[inline(always)]
+    fn bits_to_u8(self, m: u8) -> u8 {
+        m
+    }
+    #[inline(always)]
+    fn bits_and(self, a: u8, b: u8) -> u8 {
+        a & b
+    }
+    #[inline(always)]
+    fn bits_or(self, a: u8, b: u8) -> u8 {
+        a | b
+    }
+    #[inline(always)]
+    fn bits_not(self, a: u8) -> u8 {
+        !a
     }
     #[inline(always)]
     fn load_idx(self, at: [u32; LANES]) -> __m256i {

@@ -585,8 +585,8 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
         pairs.chain(walls).sum()
     }
 
-    /// Yes: the kernel's blocks cover every particle, and each zeroes its particles' sums
-    /// just before its pairs add to them.
+    /// Yes: the kernel's blocks cover every particle, and each zeroes its particles' sums a
+    /// stretch at a time just before its pairs first add to them (the rest at its end).
     fn zeroes_forces(&self) -> bool {
         true
     }

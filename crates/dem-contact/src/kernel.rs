@@ -141,8 +141,6 @@ struct PairGeometry<D: Dim, T: Simd> {
 struct BlockSums<D: Dim> {
     /// The held particle (index in the block; none at first) and its force and moment.
     held: (usize, D::Vector, D::Angular),
-    /// One past the block's last particle.
-    end: usize,
     /// Crossing pairs seen so far.
     crossing: usize,
     /// The sums before this index in the block are ready for terms (zeroed when asked).
@@ -165,7 +163,6 @@ impl<D: Dim> BlockSums<D> {
     fn new<S>(c: &BlockColumns<'_, D, S>, zero: bool) -> Self {
         BlockSums {
             held: (usize::MAX, D::Vector::ZERO, D::Angular::ZERO),
-            end: c.first + c.out_force.len(),
             crossing: 0,
             ready: if zero { 0 } else { c.out_force.len() },
         }
@@ -203,7 +200,7 @@ impl<D: Dim> BlockSums<D> {
     ) {
         if touches {
             self.touching(c, rotation, (i, j), loads);
-        } else if j >= self.end {
+        } else if j - c.first >= c.out_force.len() {
             self.set_aside(c, rotation, (additive_identity(), additive_identity()));
         }
     }
@@ -304,8 +301,8 @@ impl<D: Dim, S> BlockColumns<'_, D, S> {
     /// rare, and so the pair loops' sums stay in registers.
     #[inline(never)]
     fn zero_sums(&mut self, range: std::ops::Range<usize>) {
-        if let Some(m) = self.out_moment.get_mut(range.clone()) {
-            D::Angular::fill_zero(m);
+        if !self.out_moment.is_empty() {
+            D::Angular::fill_zero(&mut self.out_moment[range.clone()]);
         }
         D::Vector::fill_zero(&mut self.out_force[range]);
     }

@@ -114,10 +114,27 @@ mod backend {
         fn rows3(self, columns: [Self::Reg; 3], rows: &mut [f64; 3 * LANES]);
     }
 
+    /// Whether a `(u32, u32)` is laid out as two words, the first then the second, so that
+    /// eight pairs load as sixteen words (word 2l is pair l's first, word 2l + 1 its second).
+    /// Rust does not promise a tuple's layout; the backends fall back to [`checked_pairs`]
+    /// if not.
+    pub const PAIRS_ARE_WORDS: bool =
+        std::mem::offset_of!((u32, u32), 0) == 0 && std::mem::offset_of!((u32, u32), 1) == 4;
+
     /// `at` when every index lies below `len`.
     #[inline(always)]
     pub fn checked<B: Backend>(b: B, at: [u32; LANES], len: usize) -> Option<B::Idx> {
         at.iter().all(|&i| (i as usize) < len).then(|| b.load_idx(at))
+    }
+
+    /// The first and the second indices of `pairs` when every one lies below `len`, checked
+    /// one by one ([`checked`]).
+    #[inline(always)]
+    pub fn checked_pairs<B: Backend>(b: B, pairs: &[(u32, u32); LANES], len: usize) -> Option<(B::Idx, B::Idx)> {
+        Some((
+            checked(b, pairs.map(|p| p.0), len)?,
+            checked(b, pairs.map(|p| p.1), len)?,
+        ))
     }
 }
 

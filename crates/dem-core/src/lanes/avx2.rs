@@ -5,7 +5,7 @@
 //! comparison to bits and unpacking it again for each selection cost about 60 instructions a
 //! batch of eight contacts in 3D.)
 
-use super::backend::{checked, Backend};
+use super::backend::{checked_pairs, Backend, PAIRS_ARE_WORDS};
 use super::{Simd, LANES};
 use std::arch::x86_64::*;
 
@@ -252,9 +252,8 @@ impl Backend for Avx2 {
     }
     #[inline(always)]
     fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<([u32; LANES], [u32; LANES])> {
-        let split = (pairs.map(|p| p.0), pairs.map(|p| p.1));
-        if std::mem::offset_of!((u32, u32), 0) != 0 || std::mem::offset_of!((u32, u32), 1) != 4 {
-            return Some((checked(self, split.0, len)?, checked(self, split.1, len)?));
+        if !PAIRS_ARE_WORDS {
+            return checked_pairs(self, pairs, len);
         }
         // The largest of the sixteen indices, in registers: two loads of the 64 bytes of
         // `pairs` (words 2l and 2l + 1 are pair l's), then halving maxima.
@@ -267,7 +266,7 @@ impl Backend for Avx2 {
             let m = _mm_max_epu32(m, _mm_shuffle_epi32::<0b10_11_00_01>(m));
             _mm_cvtsi128_si32(m) as u32
         };
-        ((largest as usize) < len).then_some(split)
+        ((largest as usize) < len).then(|| (pairs.map(|p| p.0), pairs.map(|p| p.1)))
     }
     #[inline(always)]
     unsafe fn gather(self, base: *const f64, at: [u32; LANES]) -> Pair {

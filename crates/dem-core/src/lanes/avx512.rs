@@ -1,7 +1,7 @@
 //! The AVX-512 lane backend: one 512-bit register per lane value, one instruction per
 //! operation.
 
-use super::backend::{checked, Backend};
+use super::backend::{checked_pairs, Backend, PAIRS_ARE_WORDS};
 use super::{Simd, LANES};
 use std::arch::x86_64::*;
 
@@ -128,11 +128,8 @@ impl Backend for Avx512 {
     }
     #[inline(always)]
     fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<(__m256i, __m256i)> {
-        if std::mem::offset_of!((u32, u32), 0) != 0 || std::mem::offset_of!((u32, u32), 1) != 4 {
-            return Some((
-                checked(self, pairs.map(|p| p.0), len)?,
-                checked(self, pairs.map(|p| p.1), len)?,
-            ));
+        if !PAIRS_ARE_WORDS {
+            return checked_pairs(self, pairs, len);
         }
         // The load reads the 64 bytes of `pairs`, whose pair l is word 2l (first) and word
         // 2l + 1 (second).

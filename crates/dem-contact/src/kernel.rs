@@ -160,7 +160,7 @@ const ZERO_AHEAD: usize = 64;
 impl<D: Dim> BlockSums<D> {
     /// The sums of the block of `c`; with `zero`, they start from zero.
     #[inline(always)]
-    fn new<S>(c: &BlockColumns<'_, D, S>, zero: bool) -> Self {
+    fn new(c: &SumColumns<'_, D>, zero: bool) -> Self {
         BlockSums {
             held: (usize::MAX, D::Vector::ZERO, D::Angular::ZERO),
             crossing: 0,
@@ -171,7 +171,7 @@ impl<D: Dim> BlockSums<D> {
     /// Makes sum `l` (an index in the block) ready for terms: zeroes the stretch from the
     /// first not ready up to `l` and [`ZERO_AHEAD`] past it.
     #[inline(always)]
-    fn make_ready<S>(&mut self, c: &mut BlockColumns<'_, D, S>, l: usize) {
+    fn make_ready(&mut self, c: &mut SumColumns<'_, D>, l: usize) {
         if l >= self.ready {
             let to = (l + ZERO_AHEAD).min(c.out_force.len());
             c.zero_sums(self.ready..to);
@@ -181,7 +181,7 @@ impl<D: Dim> BlockSums<D> {
 
     /// Ends the block's pairs: writes the held sums back and zeroes what no pair reached.
     #[inline(always)]
-    fn finish<S>(&mut self, c: &mut BlockColumns<'_, D, S>) {
+    fn finish(&mut self, c: &mut SumColumns<'_, D>) {
         self.flush(c);
         c.zero_sums(self.ready..c.out_force.len());
         self.ready = c.out_force.len();
@@ -190,16 +190,20 @@ impl<D: Dim> BlockSums<D> {
     /// Pair `(i, j)`, the next in pair order; when it touches, `(f, on_i, on_j)` are its
     /// force on `j` and its moments on `i` and `j`.
     #[inline(always)]
-    fn pair<S>(
+    fn pair(
         &mut self,
-        c: &mut BlockColumns<'_, D, S>,
+        c: &mut SumColumns<'_, D>,
         rotation: bool,
         (i, j): (usize, usize),
         touches: bool,
         loads: (D::Vector, D::Angular, D::Angular),
     ) {
         if touches {
-            self.touching(c, rotation, (i, j), loads);
+            if rotation {
+                self.touching::<true>(c, (i, j), loads);
+            } else {
+                self.touching::<false>(c, (i, j), loads);
+            }
         } else if j - c.first >= c.out_force.len() {
             self.set_aside(c, rotation, (additive_identity(), additive_identity()));
         }
@@ -207,31 +211,50 @@ impl<D: Dim> BlockSums<D> {
 
     /// [`LANES`] touching pairs, the next in pair order, with their forces on the second
     /// particles and their moments on both: [`Self::touching`] for each. Not inlined into the
-    /// lane loop, so that the held sums and the columns' bounds stay in registers here.
+    /// lane loop, so that the held sums and the columns' bounds stay in registers here; the
+    /// rotation test is taken once for the batch.
     #[inline(never)]
-    fn touching_batch<S>(
+    fn touching_batch(
         &mut self,
-        c: &mut BlockColumns<'_, D, S>,
+        c: &mut SumColumns<'_, D>,
         rotation: bool,
+        pairs: &[(u32, u32); LANES],
+        loads: BatchLoads<'_, D>,
+    ) {
+        if rotation {
+            self.touching_run::<true>(c, pairs, loads);
+        } else {
+            self.touching_run::<false>(c, pairs, loads);
+        }
+    }
+
+    /// [`Self::touching_batch`] with its rotation test decided.
+    #[inline(always)]
+    fn touching_run<const ROTATION: bool>(
+        &mut self,
+        c: &mut SumColumns<'_, D>,
         pairs: &[(u32, u32); LANES],
         (force, on_i, on_j): BatchLoads<'_, D>,
     ) {
+        if ROTATION {
+            // Said once, so that an index checked against the forces needs no second check.
+            assert_eq!(c.out_moment.len(), c.out_force.len(), "a moment sum per force sum");
+        }
         // On a local copy, which the compiler keeps in registers.
         let mut sums = *self;
         for (l, &(i, j)) in pairs.iter().enumerate() {
-            sums.touching(c, rotation, (i as usize, j as usize), (force[l], on_i[l], on_j[l]));
+            sums.touching::<ROTATION>(c, (i as usize, j as usize), (force[l], on_i[l], on_j[l]));
         }
         *self = sums;
     }
 
     /// Touching pair `(i, j)`, the next in pair order, with force `f` on `j` and moments
     /// `on_i`, `on_j`: taken off the held sums of `i`, added to `j` in the block, else set
-    /// aside.
+    /// aside. With `ROTATION`, the moment sums are as long as the force sums.
     #[inline(always)]
-    fn touching<S>(
+    fn touching<const ROTATION: bool>(
         &mut self,
-        c: &mut BlockColumns<'_, D, S>,
-        rotation: bool,
+        c: &mut SumColumns<'_, D>,
         (i, j): (usize, usize),
         (f, on_i, on_j): (D::Vector, D::Angular, D::Angular),
     ) {
@@ -239,7 +262,7 @@ impl<D: Dim> BlockSums<D> {
         if li != self.held.0 {
             self.flush(c);
             self.make_ready(c, li);
-            let m = c.out_moment.get(li).copied().unwrap_or(D::Angular::ZERO);
+            let m = if ROTATION { c.out_moment[li] } else { D::Angular::ZERO };
             self.held = (li, c.out_force[li], m);
         }
         self.held.1 -= f;
@@ -249,19 +272,17 @@ impl<D: Dim> BlockSums<D> {
         if lj < c.out_force.len() {
             self.make_ready(c, lj);
             c.out_force[lj] += f;
-            if rotation {
-                if let Some(sum) = c.out_moment.get_mut(lj) {
-                    *sum += on_j;
-                }
+            if ROTATION {
+                c.out_moment[lj] += on_j;
             }
         } else {
-            self.set_aside(c, rotation, (f, on_j));
+            self.set_aside(c, ROTATION, (f, on_j));
         }
     }
 
     /// Records the next crossing pair's force and moment on its second particle.
     #[inline(always)]
-    fn set_aside<S>(&mut self, c: &mut BlockColumns<'_, D, S>, rotation: bool, (f, on_j): (D::Vector, D::Angular)) {
+    fn set_aside(&mut self, c: &mut SumColumns<'_, D>, rotation: bool, (f, on_j): (D::Vector, D::Angular)) {
         c.deferred_force[self.crossing] = f;
         if rotation {
             c.deferred_moment[self.crossing] = on_j;
@@ -271,7 +292,7 @@ impl<D: Dim> BlockSums<D> {
 
     /// Writes the held sums back (nothing when none is held).
     #[inline(always)]
-    fn flush<S>(&self, c: &mut BlockColumns<'_, D, S>) {
+    fn flush(&self, c: &mut SumColumns<'_, D>) {
         if let Some(f) = c.out_force.get_mut(self.held.0) {
             *f = self.held.1;
             if let Some(m) = c.out_moment.get_mut(self.held.0) {
@@ -281,14 +302,20 @@ impl<D: Dim> BlockSums<D> {
     }
 }
 
-/// One block's share of the columns.
+/// One block's share of the columns: its pairs' columns, and the sums its pairs add to.
 struct BlockColumns<'t, D: Dim, S> {
-    /// Index of the block's first particle.
-    first: usize,
     pairs: &'t [(u32, u32)],
     state: &'t mut [S],
     touching: &'t mut [bool],
     force: &'t mut [D::Vector],
+    sums: SumColumns<'t, D>,
+}
+
+/// What one block's pairs add to: its particles' force and moment sums, and what its
+/// crossing pairs set aside.
+struct SumColumns<'t, D: Dim> {
+    /// Index of the block's first particle.
+    first: usize,
     /// Forces and moments on the second particle of the block's crossing pairs.
     deferred_force: &'t mut [D::Vector],
     deferred_moment: &'t mut [D::Angular],
@@ -296,7 +323,7 @@ struct BlockColumns<'t, D: Dim, S> {
     out_moment: &'t mut [D::Angular],
 }
 
-impl<D: Dim, S> BlockColumns<'_, D, S> {
+impl<D: Dim> SumColumns<'_, D> {
     /// Sets the force and moment sums of the block's particles `range` to zero. Not inlined:
     /// rare, and so the pair loops' sums stay in registers.
     #[inline(never)]
@@ -399,7 +426,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         zero: bool,
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
-        let mut sums = BlockSums::new(c, zero);
+        let mut sums = BlockSums::new(&c.sums, zero);
         for k in 0..c.pairs.len() {
             let (i, j) = c.pairs[k];
             let touch = self.contact::<PERIODIC, TRACK>(
@@ -411,9 +438,15 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             )?;
             let (mi, mj) = touch.unwrap_or((D::Angular::ZERO, D::Angular::ZERO));
             let loads = (c.force[k], mi, mj);
-            sums.pair(c, self.rotation, (i as usize, j as usize), touch.is_some(), loads);
+            sums.pair(
+                &mut c.sums,
+                self.rotation,
+                (i as usize, j as usize),
+                touch.is_some(),
+                loads,
+            );
         }
-        sums.finish(c);
+        sums.finish(&mut c.sums);
         Ok(energy)
     }
 
@@ -472,7 +505,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
         let mat = self.particles.material();
-        let mut sums = BlockSums::new(c, zero);
+        let mut sums = BlockSums::new(&c.sums, zero);
         for (index, batch) in c.pairs.chunks(LANES).enumerate() {
             let start = index * LANES;
             let len = batch.len();
@@ -489,12 +522,19 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             } else {
                 std::array::from_fn(|l| self.params.get(mat[pairs[l].0 as usize], mat[pairs[l].1 as usize]))
             };
-            let mut state: [L::State; LANES] = match c.state[start..start + len].try_into() {
-                Ok(full) => full,
-                Err(_) => std::array::from_fn(|l| c.state[start + lane(l)]),
+            let limit = t.splat(self.settings.max_overlap_fraction) * g.smaller;
+            let too_deep = g.touch & g.input.overlap.gt(limit);
+            // The common batch: eight pairs, all touching, none too deep. The law updates its
+            // states in the table and its forces go there at once; any other batch works on
+            // copies, kept pair by pair.
+            let whole = len == LANES && g.touch.all() && !too_deep.any();
+            let mut copies = None;
+            let state: &mut [L::State; LANES] = if whole {
+                (&mut c.state[start..start + LANES]).try_into().expect("a whole batch")
+            } else {
+                copies.insert(std::array::from_fn(|l| c.state[start + lane(l)]))
             };
-            let out = self.law.force_lanes(&params, &g.input, &mut state);
-            let force = out.force.to_lanes();
+            let out = self.law.force_lanes(&params, &g.input, state);
             // The moments arm x F on both particles from the one product n x F.
             let (on_i, on_j) = if self.rotation {
                 let nf = D::cross_lanes(g.input.normal, out.force);
@@ -504,23 +544,21 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             };
             let strain = out.strain_energy.to_array();
             let (friction, viscous) = (out.friction_dissipated.to_array(), out.viscous_dissipated.to_array());
-            let limit = t.splat(self.settings.max_overlap_fraction) * g.smaller;
-            let too_deep = g.touch & g.input.overlap.gt(limit);
-            // The common batch: eight pairs, all touching, none too deep. Its states, flags
-            // and forces are stored at once; any other goes pair by pair.
-            let whole = len == LANES && g.touch.all() && !too_deep.any();
             if whole {
-                c.state[start..start + LANES].copy_from_slice(&state);
+                let force: &mut [D::Vector; LANES] =
+                    (&mut c.force[start..start + LANES]).try_into().expect("a whole batch");
+                out.force.store(force);
                 c.touching[start..start + LANES].fill(true);
-                c.force[start..start + LANES].copy_from_slice(&force);
                 if TRACK {
                     for l in 0..LANES {
                         book_terms(&mut energy, strain[l], friction[l], viscous[l]);
                     }
                 }
-                sums.touching_batch(c, self.rotation, &pairs, (&force, &on_i, &on_j));
+                sums.touching_batch(&mut c.sums, self.rotation, &pairs, (force, &on_i, &on_j));
                 continue;
             }
+            let force = out.force.to_lanes();
+            let state = copies.expect("a batch that is not whole works on copies");
             for (l, &(i, j)) in batch.iter().enumerate() {
                 let (k, i, j) = (start + l, i as usize, j as usize);
                 let touches = g.touch.test(l);
@@ -541,10 +579,16 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                         book_terms(&mut energy, strain[l], friction[l], viscous[l]);
                     }
                 }
-                sums.pair(c, self.rotation, (i, j), touches, (force[l], on_i[l], on_j[l]));
+                sums.pair(
+                    &mut c.sums,
+                    self.rotation,
+                    (i, j),
+                    touches,
+                    (force[l], on_i[l], on_j[l]),
+                );
             }
         }
-        sums.finish(c);
+        sums.finish(&mut c.sums);
         Ok(energy)
     }
 
@@ -630,15 +674,17 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             let (m, rest) = cut(std::mem::take(&mut om), nn);
             om = rest;
             BlockColumns::<D, L::State> {
-                first: b * size,
                 pairs: p,
                 state: s,
                 touching: t,
                 force: f,
-                deferred_force: df,
-                deferred_moment: dm,
-                out_force: o,
-                out_moment: m,
+                sums: SumColumns {
+                    first: b * size,
+                    deferred_force: df,
+                    deferred_moment: dm,
+                    out_force: o,
+                    out_moment: m,
+                },
             }
         })
     }
@@ -794,13 +840,16 @@ impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
         let mut c = lock(&self.columns[b]).take().expect("a block's phase 1 runs once");
         let energy = self.kernel.block_pairs::<PERIODIC, TRACK>(&mut c, self.zero);
         let (rf, rm) = (
-            std::mem::take(&mut c.deferred_force),
-            std::mem::take(&mut c.deferred_moment),
+            std::mem::take(&mut c.sums.deferred_force),
+            std::mem::take(&mut c.sums.deferred_moment),
         );
         let done = Finished {
             energy,
             record: (rf, rm),
-            sums: Mutex::new((std::mem::take(&mut c.out_force), std::mem::take(&mut c.out_moment))),
+            sums: Mutex::new((
+                std::mem::take(&mut c.sums.out_force),
+                std::mem::take(&mut c.sums.out_moment),
+            )),
         };
         assert!(self.finished[b].set(done).is_ok(), "a block finishes once");
     }

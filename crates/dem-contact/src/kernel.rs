@@ -121,6 +121,8 @@ struct PairGeometry<D: Dim, T: Simd> {
     lever: (F64s<T>, F64s<T>),
     /// The smaller radius of each pair.
     smaller: F64s<T>,
+    /// The largest particle index of the pairs.
+    largest: usize,
 }
 
 /// Adds the touching pairs of one block onto its particles, pair by pair in pair order: onto
@@ -199,6 +201,8 @@ impl<D: Dim> BlockSums<D> {
         loads: (D::Vector, D::Angular, D::Angular),
     ) {
         if touches {
+            // Every sum the pair reaches, ready: j > i, and j only when in the block.
+            self.make_ready(c, (j - c.first).min(c.out_force.len() - 1));
             if rotation {
                 self.touching::<true>(c, (i, j), loads);
             } else {
@@ -210,9 +214,10 @@ impl<D: Dim> BlockSums<D> {
     }
 
     /// [`LANES`] touching pairs, the next in pair order, with their forces on the second
-    /// particles and their moments on both: [`Self::touching`] for each. Not inlined into the
-    /// lane loop, so that the held sums and the columns' bounds stay in registers here; the
-    /// rotation test is taken once for the batch.
+    /// particles and their moments on both, `largest` the largest index among them:
+    /// [`Self::touching`] for each. Not inlined into the lane loop, so that the held sums and
+    /// the columns' bounds stay in registers here; the sums are made ready and the rotation
+    /// test is taken once for the batch.
     #[inline(never)]
     fn touching_batch(
         &mut self,
@@ -220,7 +225,10 @@ impl<D: Dim> BlockSums<D> {
         rotation: bool,
         pairs: &[(u32, u32); LANES],
         loads: BatchLoads<'_, D>,
+        largest: usize,
     ) {
+        // Every index of the batch is at most `largest`, and at least `first`.
+        self.make_ready(c, (largest - c.first).min(c.out_force.len() - 1));
         if rotation {
             self.touching_run::<true>(c, pairs, loads);
         } else {
@@ -250,7 +258,8 @@ impl<D: Dim> BlockSums<D> {
 
     /// Touching pair `(i, j)`, the next in pair order, with force `f` on `j` and moments
     /// `on_i`, `on_j`: taken off the held sums of `i`, added to `j` in the block, else set
-    /// aside. With `ROTATION`, the moment sums are as long as the force sums.
+    /// aside. The sums it reaches are ready ([`Self::make_ready`]); with `ROTATION`, the
+    /// moment sums are as long as the force sums.
     #[inline(always)]
     fn touching<const ROTATION: bool>(
         &mut self,
@@ -261,7 +270,6 @@ impl<D: Dim> BlockSums<D> {
         let li = i - c.first;
         if li != self.held.0 {
             self.flush(c);
-            self.make_ready(c, li);
             let m = if ROTATION { c.out_moment[li] } else { D::Angular::ZERO };
             self.held = (li, c.out_force[li], m);
         }
@@ -270,7 +278,6 @@ impl<D: Dim> BlockSums<D> {
         // j > i >= first: j lies in the block exactly when its offset indexes the sums.
         let lj = j - c.first;
         if lj < c.out_force.len() {
-            self.make_ready(c, lj);
             c.out_force[lj] += f;
             if ROTATION {
                 c.out_moment[lj] += on_j;
@@ -456,7 +463,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     fn geometry<const PERIODIC: bool, T: Simd>(&self, t: T, pairs: &[(u32, u32); LANES]) -> PairGeometry<D, T> {
         let p = self.particles;
         let (x, r, v, m) = (p.position(), p.radius(), p.velocity(), p.mass());
-        let (i, j) = t.pair_indices(pairs, x.len());
+        let at = t.pair_indices(pairs, x.len());
+        let (i, j) = (at.first, at.second);
         let mut d = VectorLanes::<D, T>::gather(x, j) - VectorLanes::<D, T>::gather(x, i);
         if PERIODIC {
             d = self.periodic.minimum_image_lanes(t, d);
@@ -490,6 +498,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             },
             lever,
             smaller: ri.min(rj),
+            largest: at.largest,
         }
     }
 
@@ -554,7 +563,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                         book_terms(&mut energy, strain[l], friction[l], viscous[l]);
                     }
                 }
-                sums.touching_batch(&mut c.sums, self.rotation, &pairs, (force, &on_i, &on_j));
+                let loads = (&*force, &on_i, &on_j);
+                sums.touching_batch(&mut c.sums, self.rotation, &pairs, loads, g.largest);
                 continue;
             }
             let force = out.force.to_lanes();

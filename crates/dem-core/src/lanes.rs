@@ -86,8 +86,9 @@ mod backend {
         fn bits_not(self, a: Self::Bits) -> Self::Bits;
         /// The indices `at`.
         fn load_idx(self, at: [u32; LANES]) -> Self::Idx;
-        /// The first and the second indices of eight pairs, `None` when one is `len` or more.
-        fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<(Self::Idx, Self::Idx)>;
+        /// The first and the second indices of eight pairs and the largest of the sixteen,
+        /// `None` when one is `len` or more.
+        fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<(Self::Idx, Self::Idx, u32)>;
         /// Element `at[l]` of the f64 at `base`, in lane `l`.
         ///
         /// # Safety
@@ -127,13 +128,15 @@ mod backend {
         at.iter().all(|&i| (i as usize) < len).then(|| b.load_idx(at))
     }
 
-    /// The first and the second indices of `pairs` when every one lies below `len`, checked
-    /// one by one ([`checked`]).
+    /// The first and the second indices of `pairs` and the largest of them when every one
+    /// lies below `len`, checked one by one ([`checked`]).
     #[inline(always)]
-    pub fn checked_pairs<B: Backend>(b: B, pairs: &[(u32, u32); LANES], len: usize) -> Option<(B::Idx, B::Idx)> {
+    pub fn checked_pairs<B: Backend>(b: B, pairs: &[(u32, u32); LANES], len: usize) -> Option<(B::Idx, B::Idx, u32)> {
+        let largest = pairs.iter().map(|p| p.0.max(p.1)).max().unwrap_or(0);
         Some((
             checked(b, pairs.map(|p| p.0), len)?,
             checked(b, pairs.map(|p| p.1), len)?,
+            largest,
         ))
     }
 }
@@ -189,21 +192,26 @@ pub trait Simd: Backend {
         }
     }
 
-    /// The first and the second indices of eight pairs, checked as [`Simd::indices`] checks.
+    /// The first and the second indices of eight pairs, checked as [`Simd::indices`] checks,
+    /// and the largest of them.
     ///
     /// # Panics
     /// As [`Simd::indices`].
     #[inline(always)]
-    fn pair_indices(self, pairs: &[(u32, u32); LANES], len: usize) -> (Indices<Self>, Indices<Self>) {
+    fn pair_indices(self, pairs: &[(u32, u32); LANES], len: usize) -> PairIndices<Self> {
         check_gather_length(len);
         match self.pairs_idx(pairs, len) {
-            Some((first, second)) => {
+            Some((first, second, largest)) => {
                 let checked = |at| Indices {
                     at,
                     below: len,
                     token: self,
                 };
-                (checked(first), checked(second))
+                PairIndices {
+                    first: checked(first),
+                    second: checked(second),
+                    largest: largest as usize,
+                }
             }
             None => outside(pairs, len),
         }
@@ -346,6 +354,17 @@ pub struct Indices<T: Simd> {
     at: T::Idx,
     below: usize,
     token: T,
+}
+
+/// The indices of [`LANES`] pairs ([`Simd::pair_indices`]).
+#[derive(Copy, Clone, Debug)]
+pub struct PairIndices<T: Simd> {
+    /// The first index of each pair.
+    pub first: Indices<T>,
+    /// The second index of each pair.
+    pub second: Indices<T>,
+    /// The largest of the first and the second indices.
+    pub largest: usize,
 }
 
 impl<T: Simd> fmt::Debug for Mask<T> {
@@ -851,9 +870,16 @@ mod tests {
         assert_eq!(c2.to_lanes(), v2);
         let col: Vec<f64> = (0..20).map(|i| i as f64 * 1.5).collect();
         let pairs: [(u32, u32); LANES] = std::array::from_fn(|l| (l as u32, 19 - 2 * l as u32));
-        let (i, j) = t.pair_indices(&pairs, col.len());
-        assert_eq!(F64s::gather(&col, i).to_array(), pairs.map(|p| col[p.0 as usize]));
-        assert_eq!(F64s::gather(&col, j).to_array(), pairs.map(|p| col[p.1 as usize]));
+        let at = t.pair_indices(&pairs, col.len());
+        assert_eq!(
+            F64s::gather(&col, at.first).to_array(),
+            pairs.map(|p| col[p.0 as usize])
+        );
+        assert_eq!(
+            F64s::gather(&col, at.second).to_array(),
+            pairs.map(|p| col[p.1 as usize])
+        );
+        assert_eq!(at.largest, 19);
         let m = t.mask(|l| l % 3 == 0);
         let picked = m.select(t.splat(1.0), t.splat(-1.0)).to_array();
         assert_eq!(picked, std::array::from_fn(|l| if l % 3 == 0 { 1.0 } else { -1.0 }));
@@ -948,11 +974,11 @@ mod tests {
                 let with = |at: u32| {
                     let mut pairs = [(1u32, 2u32); LANES];
                     *(if second { &mut pairs[l].1 } else { &mut pairs[l].0 }) = at;
-                    t.pairs_idx(&pairs, 9).is_some()
+                    t.pairs_idx(&pairs, 9).map(|p| p.2)
                 };
-                assert!(with(8), "lane {l}, second {second}");
+                assert_eq!((with(8), with(0)), (Some(8), Some(2)), "lane {l}, second {second}");
                 assert!(
-                    !with(9) && !with(1 << 31) && !with(u32::MAX),
+                    with(9).is_none() && with(1 << 31).is_none() && with(u32::MAX).is_none(),
                     "lane {l}, second {second}"
                 );
             }

@@ -251,7 +251,7 @@ impl Backend for Avx2 {
         at
     }
     #[inline(always)]
-    fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<([u32; LANES], [u32; LANES])> {
+    fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<([u32; LANES], [u32; LANES], u32)> {
         if !PAIRS_ARE_WORDS {
             return checked_pairs(self, pairs, len);
         }
@@ -266,7 +266,7 @@ impl Backend for Avx2 {
             let m = _mm_max_epu32(m, _mm_shuffle_epi32::<0b10_11_00_01>(m));
             _mm_cvtsi128_si32(m) as u32
         };
-        ((largest as usize) < len).then(|| (pairs.map(|p| p.0), pairs.map(|p| p.1)))
+        ((largest as usize) < len).then(|| (pairs.map(|p| p.0), pairs.map(|p| p.1), largest))
     }
     #[inline(always)]
     unsafe fn gather(self, base: *const f64, at: [u32; LANES]) -> Pair {

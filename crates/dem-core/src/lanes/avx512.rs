@@ -127,7 +127,7 @@ impl Backend for Avx512 {
         unsafe { _mm256_loadu_si256(at.as_ptr().cast()) }
     }
     #[inline(always)]
-    fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<(__m256i, __m256i)> {
+    fn pairs_idx(self, pairs: &[(u32, u32); LANES], len: usize) -> Option<(__m256i, __m256i, u32)> {
         if !PAIRS_ARE_WORDS {
             return checked_pairs(self, pairs, len);
         }
@@ -135,11 +135,10 @@ impl Backend for Avx512 {
         // 2l + 1 (second).
         unsafe {
             let both = _mm512_loadu_si512(pairs.as_ptr().cast());
+            let largest = _mm512_reduce_max_epu32(both);
             let first = _mm512_cvtepi64_epi32(both);
             let second = _mm512_cvtepi64_epi32(_mm512_srli_epi64::<32>(both));
-            let bound = _mm256_set1_epi32(len as i32);
-            let outside = _mm256_cmpge_epu32_mask(first, bound) | _mm256_cmpge_epu32_mask(second, bound);
-            (outside == 0).then_some((first, second))
+            ((largest as usize) < len).then_some((first, second, largest))
         }
     }
     #[inline(always)]

@@ -138,7 +138,10 @@ struct PairGeometry<D: Dim, T: Simd> {
 /// first pair that reaches them, not in a pass of their own before the block: the pairs reach
 /// the particles in increasing order of their first index, and the second lies ahead of it,
 /// so every sum is zeroed before any term lands on it, while its cache line is being fetched
-/// for that term anyway. What no pair reaches is zeroed at the block's end ([`Self::finish`]).
+/// for that term anyway. A whole batch of touching pairs readies everything up to its
+/// largest index at once, the block's end when one of its pairs crosses, so that its loop
+/// neither tests nor zeroes. What no pair reaches is zeroed at the block's end
+/// ([`Self::finish`]).
 #[derive(Clone, Copy)]
 struct BlockSums<D: Dim> {
     /// The held particle (index in the block; none at first) and its force and moment.

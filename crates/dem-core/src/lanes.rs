@@ -974,7 +974,10 @@ mod tests {
                 let with = |at: u32| {
                     let mut pairs = [(1u32, 2u32); LANES];
                     *(if second { &mut pairs[l].1 } else { &mut pairs[l].0 }) = at;
-                    t.pairs_idx(&pairs, 9).map(|p| p.2)
+                    let largest = t.pairs_idx(&pairs, 9).map(|p| p.2);
+                    // The fallback for another tuple layout says the same.
+                    assert_eq!(backend::checked_pairs(t, &pairs, 9).map(|p| p.2), largest);
+                    largest
                 };
                 assert_eq!((with(8), with(0)), (Some(8), Some(2)), "lane {l}, second {second}");
                 assert!(

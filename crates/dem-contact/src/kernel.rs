@@ -204,8 +204,9 @@ impl<D: Dim> BlockSums<D> {
         loads: (D::Vector, D::Angular, D::Angular),
     ) {
         if touches {
-            // Every sum the pair reaches, ready: j > i, and j only when in the block.
-            self.make_ready(c, (j - c.first).min(c.out_force.len() - 1));
+            // The sums the pair reaches, ready: j's when in the block (past i's), else i's.
+            let (li, lj) = (i - c.first, j - c.first);
+            self.make_ready(c, if lj < c.out_force.len() { lj } else { li });
             if rotation {
                 self.touching::<true>(c, (i, j), loads);
             } else {

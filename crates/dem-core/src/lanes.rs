@@ -128,16 +128,12 @@ mod backend {
         at.iter().all(|&i| (i as usize) < len).then(|| b.load_idx(at))
     }
 
-    /// The first and the second indices of `pairs` and the largest of them when every one
-    /// lies below `len`, checked one by one ([`checked`]).
+    /// The first and the second indices of `pairs` and the largest of them when that one
+    /// lies below `len`, found one by one.
     #[inline(always)]
     pub fn checked_pairs<B: Backend>(b: B, pairs: &[(u32, u32); LANES], len: usize) -> Option<(B::Idx, B::Idx, u32)> {
         let largest = pairs.iter().map(|p| p.0.max(p.1)).max().unwrap_or(0);
-        Some((
-            checked(b, pairs.map(|p| p.0), len)?,
-            checked(b, pairs.map(|p| p.1), len)?,
-            largest,
-        ))
+        ((largest as usize) < len).then(|| (b.load_idx(pairs.map(|p| p.0)), b.load_idx(pairs.map(|p| p.1)), largest))
     }
 }
 

@@ -1,7 +1,8 @@
 //! One full step (neighbour-list check, contact forces, integration) on the pack benchmark scene
 //! of `dem::scenes::lattice_pack` (the LAMMPS scene of shared/peers: periodic sides, about 6
 //! contacts per sphere in 3D and 4 per disc in 2D), on one and two threads, and the same with
-//! the neighbour list rebuilt at every step. Throughput is particle-steps per second
+//! the neighbour list rebuilt at every step; as in `examples/bench_pack`, the contact forces
+//! are not kept (`ContactSettings::record_forces`). Throughput is particle-steps per second
 //! (criterion's elements/s). For the side-by-side comparison with LAMMPS see
 //! `scripts/compare_lammps.py`.
 
@@ -19,13 +20,12 @@ fn bench_scene<D: WallDim>(c: &mut Criterion, group: &str, name: &str, counts: [
     for threads in [1, 2] {
         let pool = pool(threads);
         let mut sim = lattice_pack::<D>(counts, false).unwrap();
-        if rebuild {
-            let s = ContactSettings {
-                rebuild_every_step: true,
-                ..ContactSettings::default()
-            };
-            sim.stages.set_settings(s).unwrap();
-        }
+        let s = ContactSettings {
+            rebuild_every_step: rebuild,
+            record_forces: false,
+            ..ContactSettings::default()
+        };
+        sim.stages.set_settings(s).unwrap();
         pool.install(|| sim.run(10)).unwrap();
         let n = sim.world.particles().len();
         g.throughput(Throughput::Elements(n as u64));

@@ -9,13 +9,15 @@
 //! verdict.
 //!
 //! `cargo run --release --example bench_pack -- [--dim 2|3] [--size 10k|100k|1m | --counts
-//! NXxNYxNZ] [--steps N] [--threads N] [--rebuild-every-step] [--shuffle] [--sort-every N]
-//! [--out DIR]`
+//! NXxNYxNZ] [--steps N] [--threads N] [--rebuild-every-step] [--record-forces] [--shuffle]
+//! [--sort-every N] [--out DIR]`
 //!
 //! Defaults: 3D, 10k, the spec's step count for the size (5000, 1000, 200), one thread.
 //! `--shuffle` puts the particles in random order before the run (`dem::scenes::shuffle`);
 //! `--sort-every N` sorts them into cell order every N steps (`WorldConfig::sort_every`),
-//! the first time at the untimed first step.
+//! the first time at the untimed first step. The contact forces are not kept
+//! (`ContactSettings::record_forces`), as LAMMPS keeps none in this scene, unless
+//! `--record-forces`.
 
 use dem::bench::peak_memory_bytes;
 use dem::contact::measure::max_overlap;
@@ -60,6 +62,7 @@ struct Outcome {
 #[derive(Copy, Clone)]
 struct Options {
     rebuild: bool,
+    record_forces: bool,
     shuffle: bool,
     sort_every: u64,
 }
@@ -74,13 +77,12 @@ fn run<D: WallDim>(
         shuffle(&mut sim, 7)?;
     }
     sim.world.set_sort_every(o.sort_every);
-    if o.rebuild {
-        let settings = ContactSettings {
-            rebuild_every_step: true,
-            ..ContactSettings::default()
-        };
-        sim.stages.set_settings(settings)?;
-    }
+    let settings = ContactSettings {
+        rebuild_every_step: o.rebuild,
+        record_forces: o.record_forces,
+        ..ContactSettings::default()
+    };
+    sim.stages.set_settings(settings)?;
     sim.step()?;
     let start = Instant::now();
     sim.run(steps)?;
@@ -112,6 +114,7 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let rebuild = has_flag("rebuild-every-step");
     let options = Options {
         rebuild,
+        record_forces: has_flag("record-forces"),
         shuffle: has_flag("shuffle"),
         sort_every: parsed_flag("sort-every", 0)?,
     };
@@ -148,6 +151,14 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
         }
     );
     println!(
+        "contact forces kept   {}",
+        if options.record_forces {
+            "yes"
+        } else {
+            "no (as in LAMMPS)"
+        }
+    );
+    println!(
         "vector lanes          {}",
         dem::core::lanes::Isa::detect().map_or("none (pairs one by one)", |isa| isa.name())
     );
@@ -169,9 +180,10 @@ fn main() -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     }
     // Machine-readable line for scripts/compare_lammps.
     println!(
-        "RESULT dim={dim} n={} steps={} threads={threads} rebuild={rebuild} shuffle={} sort_every={} rate={rate:.6e} peak_bytes={}",
+        "RESULT dim={dim} n={} steps={} threads={threads} rebuild={rebuild} record_forces={} shuffle={} sort_every={} rate={rate:.6e} peak_bytes={}",
         o.particles,
         o.steps,
+        options.record_forces,
         options.shuffle,
         options.sort_every,
         peak.unwrap_or(0)

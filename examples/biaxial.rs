@@ -33,7 +33,7 @@ fn main() {
         seed: 1,
     };
     let mut test = Biaxial::prepare(spec).expect("sample prepared");
-    let s0 = test.state();
+    let s0 = test.state().expect("forces recorded");
     println!(
         "sample: {} discs, porosity {:.4}, consolidated to {:.1} / {:.1} kPa (axial / lateral) in {:.1} s",
         test.sim.world.particles().len(),
@@ -52,7 +52,7 @@ fn main() {
         let strain = record.last().map_or(0.0, |s| s.axial_strain);
         test.shear(speed * (strain / 0.005).clamp(0.05, 1.0), 200)
             .expect("stable shearing");
-        record.push(test.state());
+        record.push(test.state().expect("forces recorded"));
     }
     println!(
         "\n{:>8} {:>8} {:>8} {:>10} {:>10} {:>10} {:>8}",

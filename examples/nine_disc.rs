@@ -74,14 +74,19 @@ fn run_case(wall_friction: f64, table: &mut ConvergenceTable) -> (Scene, f64) {
 fn chain_error(sim: &Scene, f: f64) -> f64 {
     let x = sim.world.particles().position();
     let mut worst: f64 = 0.0;
-    for ((i, j), force) in sim.stages.particle_contacts().contact_forces() {
+    for ((i, j), force) in sim
+        .stages
+        .particle_contacts()
+        .contact_forces()
+        .expect("forces recorded")
+    {
         let n = (x[j as usize] - x[i as usize]).normalize();
         let fnormal = force.dot(n);
         worst = worst
             .max((fnormal - f).abs() / f)
             .max((force - n * fnormal).length() / f);
     }
-    for (_, force) in sim.stages.wall_contacts().contact_forces() {
+    for (_, force) in sim.stages.wall_contacts().contact_forces().expect("forces recorded") {
         worst = worst.max((force.length() - f).abs() / f);
     }
     let contacts = sim.stages.particle_contacts().contact_count() + sim.stages.wall_contacts().contact_count();
@@ -98,14 +103,19 @@ fn report(sim: &Scene, f: f64) -> (bool, String) {
     let x = sim.world.particles().position();
     let mut csv = String::from("body_a,body_b,kind,normal_force,shear_force\n");
     let mut below_slip = true;
-    for ((i, j), force) in sim.stages.particle_contacts().contact_forces() {
+    for ((i, j), force) in sim
+        .stages
+        .particle_contacts()
+        .contact_forces()
+        .expect("forces recorded")
+    {
         let n = (x[j as usize] - x[i as usize]).normalize();
         let (fnormal, fshear) = (force.dot(n), (force - n * force.dot(n)).length());
         println!("  disc {i} - disc {j}: {fnormal:12.6} / {fshear:.3e}");
         csv.push_str(&format!("{i},{j},disc,{fnormal},{fshear}\n"));
         below_slip &= fshear < 0.5 * fnormal;
     }
-    for ((w, i), force) in sim.stages.wall_contacts().contact_forces() {
+    for ((w, i), force) in sim.stages.wall_contacts().contact_forces().expect("forces recorded") {
         let wall = sim.stages.wall(w as usize).expect("wall");
         let (_, _, n) = wall.nearest(x[i as usize]).expect("contact normal");
         let (fnormal, fshear) = (force.dot(n), (force - n * force.dot(n)).length());
@@ -127,7 +137,8 @@ fn report(sim: &Scene, f: f64) -> (bool, String) {
         load(top).y,
         3.0 * f
     );
-    let s = average_stress(&sim.stages, sim.world.particles(), &Region::Whole { volume: 36.0 });
+    let s =
+        average_stress(&sim.stages, sim.world.particles(), &Region::Whole { volume: 36.0 }).expect("forces recorded");
     println!(
         "  average stress over the box (tension positive): sxx {:.4}, syy {:.4}, sxy {:.2e} Pa\n",
         s.x_axis.x, s.y_axis.y, s.y_axis.x

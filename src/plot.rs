@@ -33,6 +33,13 @@ pub fn force_network_png<L: ContactLaw<D2>>(
         path: path.display().to_string(),
         detail: e.to_string(),
     };
+    // The forces first: without them no file is begun.
+    let pp: Vec<_> = stage
+        .particle_contacts()
+        .contact_forces()
+        .map_err(|e| err(&e))?
+        .collect();
+    let pw: Vec<_> = stage.wall_contacts().contact_forces().map_err(|e| err(&e))?.collect();
     let root = BitMapBackend::new(path, (size, size)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let scale = f64::from(size) / (hi - lo).max_element();
@@ -64,8 +71,6 @@ pub fn force_network_png<L: ContactLaw<D2>>(
             .map_err(|e| err(&e))?;
         }
     }
-    let pp: Vec<_> = stage.particle_contacts().contact_forces().collect();
-    let pw: Vec<_> = stage.wall_contacts().contact_forces().collect();
     let fmax = pp.iter().chain(&pw).map(|(_, f)| f.norm()).fold(0.0, f64::max);
     if fmax == 0.0 {
         return root.present().map_err(|e| err(&e));

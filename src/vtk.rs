@@ -107,12 +107,20 @@ pub fn write_contacts<D: WallDim, L: ContactLaw<D>>(
     world: &World<D>,
     stage: &ContactStage<D, L>,
 ) -> Result<(), VtkError> {
+    let unrecorded = |e: dem_core::InputError| VtkError {
+        path: path.display().to_string(),
+        detail: e.to_string(),
+    };
+    let (pairs, walls) = (
+        stage.particle_contacts().contact_forces().map_err(unrecorded)?,
+        stage.wall_contacts().contact_forces().map_err(unrecorded)?,
+    );
     let p = world.particles();
     let x = p.position();
     let mut points: Vec<DVec3> = x.iter().map(|&v| D::to_3d(v)).collect();
     let mut cells = Vec::new();
     let mut force = Vec::new();
-    for ((i, j), f) in stage.particle_contacts().contact_forces() {
+    for ((i, j), f) in pairs {
         let (a, b) = (i as usize, j as usize);
         let d = p.separation(a, b);
         if d == x[b] - x[a] {
@@ -123,7 +131,7 @@ pub fn write_contacts<D: WallDim, L: ContactLaw<D>>(
         }
         force.push(f);
     }
-    for ((w, i), f) in stage.wall_contacts().contact_forces() {
+    for ((w, i), f) in walls {
         if let Some((_, p, _)) = stage.walls()[w as usize].nearest(x[i as usize]) {
             points.push(D::to_3d(p));
             cells.push(vec![i, points.len() as u32 - 1]);

@@ -184,7 +184,7 @@ fn monitors_change_no_state() {
     let mut b = a.clone();
     for _ in 0..5 {
         let _ = b.world.energy();
-        let _ = b.unbalanced_force_ratio();
+        let _ = b.unbalanced_force_ratio().expect("forces recorded");
         let _ = b.world.kinetic_energy();
         let _ = b.estimate_time_step();
         let _ = b.stages.brute_force_contacts(b.world.particles());
@@ -252,7 +252,7 @@ fn unbalanced_force_ratio_follows_pfc() {
     let stage = ContactStage::new(LinearLaw, PairTable::uniform(LinearParams::new(1e5, 1e5, 0.5).unwrap()));
     let mut sim = Simulation::new(world, stage);
     sim.step().unwrap();
-    let r = sim.unbalanced_force_ratio();
+    let r = sim.unbalanced_force_ratio().expect("forces recorded");
     assert!(
         (r.mean_ratio - 1.0).abs() < 1e-15 && (r.max_ratio - 1.0).abs() < 1e-15,
         "{r:?}"
@@ -262,7 +262,7 @@ fn unbalanced_force_ratio_follows_pfc() {
     // A damped pile settles: solve to a ratio of 1e-4, as PFC's `model solve ratio 1e-4`.
     let mut pile = falling_discs::<D2>(box2(), Integrator::Leapfrog, 0.7);
     let steps = pile.solve_ratio(1e-4, 100, 200_000).unwrap();
-    let r = pile.unbalanced_force_ratio();
+    let r = pile.unbalanced_force_ratio().expect("forces recorded");
     assert!(r.mean_ratio <= 1e-4 && steps > 100, "{r:?} after {steps}");
     assert!(pile.world.kinetic_energy() < 1e-6);
 }

@@ -14,7 +14,7 @@ fn pack_stress_fabric_and_coordination() {
     let before = (sim.world.particles().clone(), sim.stages.particle_contacts().clone());
     let p = sim.world.particles();
     let volume = (nx * ny) as f64;
-    let s = average_stress(&sim.stages, p, &Region::Whole { volume });
+    let s = average_stress(&sim.stages, p, &Region::Whole { volume }).expect("forces recorded");
     // Lateral: every row has nx contacts (one across the periodic side) at overlap 0.001 with
     // k_n = 2e5, so force 200 N; the branch vectors add up to the period 0.999 nx.
     let sxx = -200.0 * 0.999 * (nx * ny) as f64 / volume;

@@ -21,7 +21,7 @@ fn pack_stays_at_rest_with_the_lattice_census() {
         assert!(ke / n < 1e-12, "kinetic energy per particle {}", ke / n);
     }
     // Static equilibrium: no particle carries an unbalanced force, and none has drifted.
-    let r = s3.unbalanced_force_ratio();
+    let r = s3.unbalanced_force_ratio().expect("forces recorded");
     assert!(r.max_ratio < 1e-6, "{r:?}");
     let p = s3.world.particles();
     assert!(p.position().iter().all(|x| x.x > 0.0 && x.x < 6.0 * 0.999 && x.y > 0.0));

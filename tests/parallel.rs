@@ -67,12 +67,8 @@ fn scene<D: WallDim>(count: usize, side: f64, way: Way) -> Simulation<D, Contact
         .unwrap();
     // A wide skin gives many candidate pairs, and so many crossing between the kernel's
     // blocks.
-    let settings = ContactSettings {
-        skin_fraction: 1.0,
-        ..ContactSettings::default()
-    };
     let mut contacts = ContactStage::new(LinearLaw, PairTable::uniform(law))
-        .with_settings(settings)
+        .with_settings(settings(way.record))
         .unwrap();
     contacts
         .add_wall(D::half_space(D::Vector::ZERO, D::unit(up)).unwrap(), 0)
@@ -80,13 +76,24 @@ fn scene<D: WallDim>(count: usize, side: f64, way: Way) -> Simulation<D, Contact
     Simulation::new(world, contacts)
 }
 
-/// How a run is made: threads, whether vector lanes are used, and whether the energy ledger
-/// is kept (without it, the integrator's plain path runs).
+/// The scenes' contact settings: a wide skin gives many candidate pairs, and so many crossing
+/// between the kernel's blocks; `record`: whether the contact forces are kept.
+fn settings(record: bool) -> ContactSettings {
+    ContactSettings {
+        skin_fraction: 1.0,
+        record_forces: record,
+        ..ContactSettings::default()
+    }
+}
+
+/// How a run is made: threads, whether vector lanes are used, whether the energy ledger is
+/// kept (without it, the integrator's plain path runs), and whether the contact forces are.
 #[derive(Copy, Clone)]
 struct Way {
     threads: usize,
     lanes: bool,
     ledger: bool,
+    record: bool,
 }
 
 /// Runs `checkpoints` x `every` steps the `way` given; returns the restart bytes at each
@@ -140,6 +147,7 @@ const ONE: Way = Way {
     threads: 1,
     lanes: true,
     ledger: true,
+    record: true,
 };
 const TWO: Way = Way { threads: 2, ..ONE };
 const PAIR_BY_PAIR: Way = Way { lanes: false, ..ONE };
@@ -191,6 +199,47 @@ fn vector_lanes_and_one_by_one_give_the_same_bits_2d() {
             ..NO_LEDGER
         },
     );
+}
+
+/// Not recording the contact forces changes no other bit, in lanes and pair by pair: two
+/// runs, one without the force column, whose force reads fail meanwhile, are set to record
+/// after 200 steps (with two renumberings), and one step later their whole states, the
+/// forces included, are the same bits.
+fn recording_changes_nothing_else<D: WallDim>(count: usize, side: f64, way: Way) {
+    let mut runs = [true, false].map(|record| scene::<D>(count, side, Way { record, ..way }));
+    for sim in &mut runs {
+        sim.run(200).unwrap();
+    }
+    let unrecorded = &runs[1].stages;
+    for err in [
+        unrecorded.particle_contacts().forces().err(),
+        unrecorded.wall_contacts().forces().err(),
+        runs[1].unbalanced_force_ratio().err(),
+    ] {
+        assert!(matches!(err, Some(InputError::NotRecorded { .. })), "{err:?}");
+    }
+    assert!(runs[0].unbalanced_force_ratio().is_ok());
+    for sim in &mut runs {
+        sim.stages.set_settings(settings(true)).unwrap();
+    }
+    let pending = runs[1].stages.particle_contacts().forces().err();
+    assert!(matches!(pending, Some(InputError::NotRecorded { .. })), "{pending:?}");
+    let [a, b] = runs.map(|mut sim| {
+        sim.step().unwrap();
+        dem::restart::save(&sim).unwrap()
+    });
+    assert!(a == b, "{}D state differs", D::DIM);
+}
+
+#[test]
+fn not_recording_forces_changes_nothing_else_3d() {
+    recording_changes_nothing_else::<D3>(6000, 16.0, ONE);
+    recording_changes_nothing_else::<D3>(6000, 16.0, PAIR_BY_PAIR);
+}
+
+#[test]
+fn not_recording_forces_changes_nothing_else_2d() {
+    recording_changes_nothing_else::<D2>(6000, 100.0, ONE);
 }
 
 /// Worlds stepped side by side in one pool (a parameter sweep) each give the bits they give
@@ -246,14 +295,14 @@ fn forces_are_the_sums_of_the_contacts<D: WallDim>(count: usize, side: f64, way:
         );
         let mut sum = vec![D::Vector::ZERO; n];
         let mut scale = vec![0.0; n];
-        for ((i, j), f) in table.contact_forces() {
+        for ((i, j), f) in table.contact_forces().expect("forces recorded") {
             let (i, j) = (i as usize, j as usize);
             sum[i] -= f;
             sum[j] += f;
             scale[i] += f.norm();
             scale[j] += f.norm();
         }
-        for ((_, i), f) in sim.stages.wall_contacts().contact_forces() {
+        for ((_, i), f) in sim.stages.wall_contacts().contact_forces().expect("forces recorded") {
             sum[i as usize] += f;
             scale[i as usize] += f.norm();
         }

@@ -46,7 +46,7 @@ fn contacts_by_id(sim: &Sim) -> Vec<ContactById> {
         .pairs()
         .iter()
         .zip(t.states())
-        .zip(t.forces().iter().zip(t.touching())))
+        .zip(t.forces().expect("forces recorded").iter().zip(t.touching())))
     .map(|((&(i, j), s), (&f, &touching))| {
         let (a, b) = (p.id(i as usize), p.id(j as usize));
         let turn = if a < b { 1.0 } else { -1.0 };

@@ -70,7 +70,7 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
 const PREFETCH_AHEAD: usize = 8 * LANES;
 
 /// Prefetches the pair streams of the batch that starts at pair `k` ([`Simd::prefetch`]): its
-/// pairs, states, stored forces and contact flags, one entry per cache line's width.
+/// pairs, states, recorded forces (if any) and contact flags, one entry per cache line's width.
 /// Measured on the benchmark pack (median of 6 alternated runs, one thread): 6-17% faster at
 /// 1e5 and 1e6 particles, in 2D and 3D, and no slower at 1e4, whose columns stay in cache.
 #[inline(always)]
@@ -87,13 +87,16 @@ fn prefetch_batch<D: Dim, S, T: Simd>(t: T, c: &BlockColumns<'_, D, S>, k: usize
     }
     lines(t, c.pairs, k);
     lines(t, c.state, k);
-    lines(t, c.force, k);
+    if !c.force.is_empty() {
+        lines(t, c.force, k);
+    }
     lines(t, c.touching, k);
 }
 
-/// The moments of a pair's force about its two centres: arm_1 x F and arm_2 x F (the first
-/// particle receives the first's opposite, the second the second).
-pub(crate) type Moments<D> = (<D as Dim>::Angular, <D as Dim>::Angular);
+/// What a touching pair puts on its particles: its force F on the second, and the moments of F
+/// about the two centres, arm_1 x F and arm_2 x F (the first particle receives the first's
+/// opposite, the second the second).
+type PairLoads<D> = (<D as Dim>::Vector, <D as Dim>::Angular, <D as Dim>::Angular);
 
 /// What the crossing pairs set aside in phase 1 for phase 2, in each block's pair order: the
 /// force and (with rotation, else empty) the moment on each one's second particle. A pair that
@@ -201,7 +204,7 @@ impl<D: Dim> BlockSums<D> {
         rotation: bool,
         (i, j): (usize, usize),
         touches: bool,
-        loads: (D::Vector, D::Angular, D::Angular),
+        loads: PairLoads<D>,
     ) {
         if touches {
             // The sums the pair reaches, ready: j's when in the block (past i's), else i's.
@@ -269,7 +272,7 @@ impl<D: Dim> BlockSums<D> {
         &mut self,
         c: &mut SumColumns<'_, D>,
         (i, j): (usize, usize),
-        (f, on_i, on_j): (D::Vector, D::Angular, D::Angular),
+        (f, on_i, on_j): PairLoads<D>,
     ) {
         let li = i - c.first;
         if li != self.held.0 {
@@ -356,17 +359,18 @@ fn cut<T>(s: &mut [T], mid: usize) -> (&mut [T], &mut [T]) {
 }
 
 impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
-    /// Evaluates pair `(i, j)`: updates its state, contact flag and stored force (zero when
-    /// apart), books its energy into `energy`, and returns its moments when it touches.
+    /// Evaluates pair `(i, j)`: updates its state, contact flag and recorded force (zero when
+    /// apart; none when forces are not recorded), books its energy into `energy`, and returns
+    /// its force on `j` and its moments when it touches.
     #[inline(always)]
     fn contact<const PERIODIC: bool, const TRACK: bool>(
         &self,
         (i, j): (u32, u32),
         state: &mut L::State,
         touching: &mut bool,
-        force: &mut D::Vector,
+        force: Option<&mut D::Vector>,
         energy: &mut StageEnergy,
-    ) -> Result<Option<Moments<D>>, StepError> {
+    ) -> Result<Option<PairLoads<D>>, StepError> {
         let p = self.particles;
         let (x, r) = (p.position(), p.radius());
         let (i, j) = (i as usize, j as usize);
@@ -416,16 +420,18 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let mat = p.material();
         let res = self.law.force(self.params.get(mat[i], mat[j]), &input, state);
         *touching = true;
-        *force = res.force;
+        if let Some(f) = force {
+            *f = res.force;
+        }
         if TRACK {
             book(energy, &res);
         }
         Ok(Some(if self.rotation {
             // arm x F for both arms from the one product n x F.
             let nf = D::cross(normal, res.force);
-            (nf * lever_i, nf * -lever_j)
+            (res.force, nf * lever_i, nf * -lever_j)
         } else {
-            (D::Angular::ZERO, D::Angular::ZERO)
+            (res.force, D::Angular::ZERO, D::Angular::ZERO)
         }))
     }
 
@@ -444,11 +450,10 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 (i, j),
                 &mut c.state[k],
                 &mut c.touching[k],
-                &mut c.force[k],
+                c.force.get_mut(k),
                 &mut energy,
             )?;
-            let (mi, mj) = touch.unwrap_or((D::Angular::ZERO, D::Angular::ZERO));
-            let loads = (c.force[k], mi, mj);
+            let loads = touch.unwrap_or((D::Vector::ZERO, D::Angular::ZERO, D::Angular::ZERO));
             sums.pair(
                 &mut c.sums,
                 self.rotation,
@@ -558,8 +563,12 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             let strain = out.strain_energy.to_array();
             let (friction, viscous) = (out.friction_dissipated.to_array(), out.viscous_dissipated.to_array());
             if whole {
-                let force: &mut [D::Vector; LANES] =
-                    (&mut c.force[start..start + LANES]).try_into().expect("a whole batch");
+                // Into the table's force column when it records, else into a scratch array.
+                let mut scratch = [D::Vector::ZERO; LANES];
+                let force: &mut [D::Vector; LANES] = match c.force.get_mut(start..start + LANES) {
+                    Some(column) => column.try_into().expect("a whole batch"),
+                    None => &mut scratch,
+                };
                 out.force.store(force);
                 c.touching[start..start + LANES].fill(true);
                 if TRACK {
@@ -577,7 +586,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 let (k, i, j) = (start + l, i as usize, j as usize);
                 let touches = g.touch.test(l);
                 if !touches {
-                    separate(&mut c.state[k], &mut c.touching[k], &mut c.force[k]);
+                    separate(&mut c.state[k], &mut c.touching[k], c.force.get_mut(k));
                 } else {
                     if too_deep.test(l) {
                         let input = g.input.inputs()[l];
@@ -588,7 +597,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                     }
                     c.state[k] = state[l];
                     c.touching[k] = true;
-                    c.force[k] = force[l];
+                    if let Some(f) = c.force.get_mut(k) {
+                        *f = force[l];
+                    }
                     if TRACK {
                         book_terms(&mut energy, strain[l], friction[l], viscous[l]);
                     }
@@ -677,7 +688,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             state = rest;
             let (t, rest) = std::mem::take(&mut touching).split_at_mut(np);
             touching = rest;
-            let (f, rest) = std::mem::take(&mut force).split_at_mut(np);
+            // The force column is empty when forces are not recorded.
+            let (f, rest) = cut(std::mem::take(&mut force), np);
             force = rest;
             let (df, rest) = std::mem::take(&mut def_force).split_at_mut(nc);
             def_force = rest;
@@ -964,11 +976,13 @@ fn book_terms(energy: &mut StageEnergy, strain: f64, friction: f64, viscous: f64
 
 /// A pair that has come apart: no longer touching, a new contact's state, no force.
 #[inline(always)]
-pub(crate) fn separate<S: Default, V: Vector>(state: &mut S, touching: &mut bool, force: &mut V) {
+pub(crate) fn separate<S: Default, V: Vector>(state: &mut S, touching: &mut bool, force: Option<&mut V>) {
     if *touching {
         *touching = false;
         *state = S::default();
-        *force = V::ZERO;
+        if let Some(f) = force {
+            *f = V::ZERO;
+        }
     }
 }
 

@@ -209,7 +209,7 @@ impl Biaxial {
                 .iter()
                 .map(|&k| (self.wall_stress(k) - target).abs() / target)
                 .fold(0.0, f64::max);
-            if worst < 5e-3 && self.sim.unbalanced_force_ratio().mean_ratio < 1e-4 {
+            if worst < 5e-3 && self.sim.unbalanced_force_ratio()?.mean_ratio < 1e-4 {
                 return Ok(());
             }
         }
@@ -242,16 +242,16 @@ impl Biaxial {
         Ok(())
     }
 
-    /// The sample's state now.
-    pub fn state(&self) -> BiaxialState {
+    /// The sample's state now (its contact stress needs the contact forces recorded).
+    pub fn state(&self) -> Result<BiaxialState, InputError> {
         let (w, h) = self.size();
         let (w0, h0) = self.reference;
         let axial = 0.5 * (self.wall_stress(2) + self.wall_stress(3));
         let lateral = 0.5 * (self.wall_stress(0) + self.wall_stress(1));
         let p = self.sim.world.particles();
-        let s = average_stress(&self.sim.stages, p, &Region::Whole { volume: w * h });
+        let s = average_stress(&self.sim.stages, p, &Region::Whole { volume: w * h })?;
         let solid: f64 = p.radius().iter().map(|&r| std::f64::consts::PI * r * r).sum();
-        BiaxialState {
+        Ok(BiaxialState {
             axial_strain: 1.0 - h / h0,
             lateral_strain: 1.0 - w / w0,
             volumetric_strain: 1.0 - w * h / (w0 * h0),
@@ -260,7 +260,7 @@ impl Biaxial {
             contact_stress: (s.y_axis.y, s.x_axis.x),
             friction_angle: ((axial - lateral) / (axial + lateral)).asin().to_degrees(),
             porosity: 1.0 - solid / (w * h),
-        }
+        })
     }
 }
 
@@ -398,7 +398,7 @@ impl Silo {
                 self.sim.run(100)?;
                 steps += 100;
                 let f = self.sim.stages.walls()[lid].force().y;
-                if (f - target).abs() < 0.01 * target && self.sim.unbalanced_force_ratio().mean_ratio < 1e-2 {
+                if (f - target).abs() < 0.01 * target && self.sim.unbalanced_force_ratio()?.mean_ratio < 1e-2 {
                     break;
                 }
                 if steps > 2_000_000 {

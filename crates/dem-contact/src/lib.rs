@@ -57,5 +57,5 @@ pub use law::{
 pub use linear::{LinearLaw, LinearParams, ShearForce};
 pub use pairs::PairTable;
 pub use stage::{ContactSettings, ContactStage, TouchingPairs};
-pub use table::ContactTable;
+pub use table::{ContactTable, ForceRecord};
 pub use wall::{wall_distance, Wall2, Wall3, WallDim};

@@ -23,7 +23,7 @@ use crate::law::ContactLaw;
 use crate::stage::ContactStage;
 use crate::wall::WallDim;
 use dem_core::glam::DMat3;
-use dem_core::{Dim, Particles, Vector};
+use dem_core::{Dim, InputError, Particles, Vector};
 use std::f64::consts::PI;
 
 /// Where to measure.
@@ -66,15 +66,16 @@ fn outer<D: Dim>(f: D::Vector, l: D::Vector) -> DMat3 {
 }
 
 /// Average stress tensor over `region` (Pa, tension positive), from the particles whose centres
-/// lie in it.
+/// lie in it; needs the contact forces recorded
+/// ([`crate::ContactSettings::record_forces`]).
 pub fn average_stress<D: WallDim, L: ContactLaw<D>>(
     stage: &ContactStage<D, L>,
     particles: &Particles<D>,
     region: &Region<D>,
-) -> DMat3 {
+) -> Result<DMat3, InputError> {
     let (x, r) = (particles.position(), particles.radius());
     let mut sum = DMat3::ZERO;
-    for ((i, j), f) in stage.particle_contacts().contact_forces() {
+    for ((i, j), f) in stage.particle_contacts().contact_forces()? {
         let (i, j) = (i as usize, j as usize);
         let d = particles.separation(i, j);
         let dist = d.norm();
@@ -90,7 +91,7 @@ pub fn average_stress<D: WallDim, L: ContactLaw<D>>(
             sum += outer::<D>(f, n * -(r[j] - 0.5 * overlap));
         }
     }
-    for ((w, i), f) in stage.wall_contacts().contact_forces() {
+    for ((w, i), f) in stage.wall_contacts().contact_forces()? {
         let i = i as usize;
         if !region.contains(x[i]) {
             continue;
@@ -99,7 +100,7 @@ pub fn average_stress<D: WallDim, L: ContactLaw<D>>(
             sum += outer::<D>(f, n * -(r[i] - 0.5 * (r[i] - dist)));
         }
     }
-    sum * (1.0 / region.volume())
+    Ok(sum * (1.0 / region.volume()))
 }
 
 /// Area (2D) or volume (3D) of the intersection of balls of radii `a` and `b` whose centres
@@ -169,7 +170,7 @@ pub fn coordination_number<D: WallDim, L: ContactLaw<D>>(stage: &ContactStage<D,
 pub fn fabric_tensor<D: WallDim, L: ContactLaw<D>>(stage: &ContactStage<D, L>, particles: &Particles<D>) -> DMat3 {
     let mut sum = DMat3::ZERO;
     let mut n_c = 0usize;
-    for ((i, j), _) in stage.particle_contacts().contact_forces() {
+    for ((i, j), _) in stage.particle_contacts().contacts() {
         let d = particles.separation(i as usize, j as usize);
         let len = d.norm();
         if len > 0.0 {

@@ -34,6 +34,13 @@ pub struct ContactSettings {
     /// Rebuild the neighbour list at every step, moved or not (LAMMPS `neigh_modify check
     /// no`): for measuring the cost of a rebuild; results are the same (default false).
     pub rebuild_every_step: bool,
+    /// Keep each contact's force of the last evaluation (default true), for what reads it:
+    /// [`ContactTable::contact_forces`], [`crate::measure::average_stress`], the
+    /// unbalanced-force ratio, plots and VTK output, which fail with
+    /// [`InputError::NotRecorded`] without it. Off, the kernel writes no per-pair force
+    /// (in 3D, 24 bytes a candidate pair a step that nothing else reads; see the README's
+    /// benchmark section) and the tables hold no force column.
+    pub record_forces: bool,
 }
 
 impl Default for ContactSettings {
@@ -42,6 +49,7 @@ impl Default for ContactSettings {
             skin_fraction: 0.2,
             max_overlap_fraction: 0.5,
             rebuild_every_step: false,
+            record_forces: true,
         }
     }
 }
@@ -229,13 +237,16 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
 
     /// Replaces the settings.
     pub fn with_settings(mut self, s: ContactSettings) -> Result<Self, InputError> {
-        self.settings = s.validate()?;
+        self.set_settings(s)?;
         Ok(self)
     }
 
-    /// Replaces the settings of a stage in use (the next step rebuilds the neighbour list).
+    /// Replaces the settings of a stage in use (the next step rebuilds the neighbour list;
+    /// forces whose record starts are readable after it).
     pub fn set_settings(&mut self, s: ContactSettings) -> Result<(), InputError> {
         self.settings = s.validate()?;
+        self.particle_contacts.record_forces(s.record_forces);
+        self.wall_contacts.record_forces(s.record_forces);
         self.list.reference.clear();
         Ok(())
     }
@@ -307,23 +318,7 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             self.wall_reference.remove(index);
         }
         let w = index as u32;
-        let t = &mut self.wall_contacts;
-        let mut k = 0;
-        for j in 0..t.pairs.len() {
-            let (wall, p) = t.pairs[j];
-            if wall == w {
-                continue;
-            }
-            t.pairs[k] = (if wall > w { wall - 1 } else { wall }, p);
-            t.state[k] = t.state[j];
-            t.touching[k] = t.touching[j];
-            t.force[k] = t.force[j];
-            k += 1;
-        }
-        t.pairs.truncate(k);
-        t.state.truncate(k);
-        t.touching.truncate(k);
-        t.force.truncate(k);
+        (self.wall_contacts).retain_map(|(wall, p)| (wall != w).then_some((if wall > w { wall - 1 } else { wall }, p)));
         Ok(())
     }
 
@@ -514,6 +509,8 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
             wall.begin_step();
             wall.advance(dt);
         }
+        self.particle_contacts.evaluated();
+        self.wall_contacts.evaluated();
         self.last_evaluation = Some(ctx.time);
         self.walls_time = Some(ctx.time + dt);
         Ok(())
@@ -579,10 +576,10 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
         self.energy
     }
 
-    fn force_magnitude_sum(&self) -> f64 {
-        let pairs = self.particle_contacts.contact_forces().map(|(_, f)| 2.0 * f.norm());
-        let walls = self.wall_contacts.contact_forces().map(|(_, f)| f.norm());
-        pairs.chain(walls).sum()
+    fn force_magnitude_sum(&self) -> Result<f64, InputError> {
+        let pairs = self.particle_contacts.contact_forces()?.map(|(_, f)| 2.0 * f.norm());
+        let walls = self.wall_contacts.contact_forces()?.map(|(_, f)| f.norm());
+        Ok(pairs.chain(walls).sum())
     }
 
     /// Yes: the kernel's blocks cover every particle, and each zeroes its particles' sums a
@@ -608,7 +605,8 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
             },
             |state, force| {
                 law.exchange_bodies(state);
-                *force = *force * -1.0;
+                // 0 - f, not -1 f: a pair apart keeps +0, as a record begun afresh has it.
+                *force = D::Vector::ZERO - *force;
             },
         );
         self.wall_contacts
@@ -643,6 +641,18 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
             });
         }
         self.settings.validate()?;
+        for table in [&self.particle_contacts, &self.wall_contacts] {
+            if table.records() != self.settings.record_forces {
+                return Err(InputError::InvalidShape {
+                    what: "contact stage",
+                    detail: format!(
+                        "record_forces is {} but a contact table has {}",
+                        self.settings.record_forces,
+                        if table.records() { "a force column" } else { "none" }
+                    ),
+                });
+            }
+        }
         Ok(())
     }
 }

@@ -8,15 +8,17 @@
 //! broad phase's, and mixing them here would make every contact pay for them.
 
 /// Candidate pairs and their state. `state[k]` belongs to `pairs[k]`; `touching[k]` tells
-/// whether the pair was in contact at the last force evaluation, and `force[k]` is the force
-/// it then put on its second body (zero when not touching), of vector type `V`.
-#[derive(Clone, Debug, Default)]
+/// whether the pair was in contact at the last force evaluation. When the table records forces
+/// ([`ForceRecord`]), `force[k]` is the force the pair then put on its second body (zero when
+/// not touching), of vector type `V`; otherwise the force column is empty.
+#[derive(Clone, Debug)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactTable<S, V> {
     pub(crate) pairs: Vec<(u32, u32)>,
     pub(crate) state: Vec<S>,
     pub(crate) touching: Vec<bool>,
     pub(crate) force: Vec<V>,
+    pub(crate) record: ForceRecord,
     /// Buffers reused by the next merge, so a warm table does not allocate.
     #[cfg_attr(feature = "serde", serde(skip))]
     spare_state: Vec<S>,
@@ -26,31 +28,87 @@ pub struct ContactTable<S, V> {
     spare_force: Vec<V>,
 }
 
+/// Whether a contact table keeps each pair's force ([`crate::ContactSettings::record_forces`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub enum ForceRecord {
+    /// No force column: the kernel writes no per-pair force.
+    Off,
+    /// The column is kept, but no force evaluation has filled it yet.
+    Pending,
+    /// The column holds the forces of the last evaluation.
+    On,
+}
+
+impl<S: Copy + Default, V: Copy + Default> Default for ContactTable<S, V> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl<S: PartialEq, V: PartialEq> PartialEq for ContactTable<S, V> {
-    /// Equal when the pairs, states, contact flags and forces are (scratch buffers do not
-    /// count).
+    /// Equal when the pairs, states, contact flags, forces and force records are (scratch
+    /// buffers do not count).
     fn eq(&self, o: &Self) -> bool {
-        self.pairs == o.pairs && self.state == o.state && self.touching == o.touching && self.force == o.force
+        (self.pairs == o.pairs && self.state == o.state && self.touching == o.touching)
+            && (self.force == o.force && self.record == o.record)
     }
 }
 
 impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
-    /// An empty table.
+    /// An empty table that records forces.
     pub fn new() -> Self {
         Self {
             pairs: Vec::new(),
             state: Vec::new(),
             touching: Vec::new(),
             force: Vec::new(),
+            record: ForceRecord::Pending,
             spare_state: Vec::new(),
             spare_touching: Vec::new(),
             spare_force: Vec::new(),
         }
     }
 
-    /// Replaces the candidate pairs by `new` (sorted, unique), keeping the state and contact
-    /// flag of every pair present in both lists; new pairs start from `S::default()`.
+    /// Starts (`on`) or stops keeping each pair's force. Started, the forces are readable
+    /// after the next force evaluation; stopped, the column is dropped.
+    pub fn record_forces(&mut self, on: bool) {
+        match (on, self.record) {
+            (true, ForceRecord::Off) => {
+                self.force = vec![V::default(); self.pairs.len()];
+                self.record = ForceRecord::Pending;
+            }
+            (false, _) => {
+                self.force = Vec::new();
+                self.spare_force = Vec::new();
+                self.record = ForceRecord::Off;
+            }
+            (true, _) => {}
+        }
+    }
+
+    /// Whether the table keeps each pair's force, and whether it holds them yet.
+    pub fn force_record(&self) -> ForceRecord {
+        self.record
+    }
+
+    /// Marks the end of a force evaluation: a kept force column now holds its forces.
+    pub(crate) fn evaluated(&mut self) {
+        if self.record == ForceRecord::Pending {
+            self.record = ForceRecord::On;
+        }
+    }
+
+    /// Whether the kernel writes the force column.
+    pub(crate) fn records(&self) -> bool {
+        self.record != ForceRecord::Off
+    }
+
+    /// Replaces the candidate pairs by `new` (sorted, unique), keeping the state, contact
+    /// flag and (when recorded) force of every pair present in both lists; new pairs start
+    /// from `S::default()`, apart.
     pub fn replace_pairs(&mut self, new: &[(u32, u32)]) {
+        let records = self.records();
         let mut state = std::mem::take(&mut self.spare_state);
         let mut touching = std::mem::take(&mut self.spare_touching);
         let mut force = std::mem::take(&mut self.spare_force);
@@ -62,14 +120,16 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
             while k < self.pairs.len() && self.pairs[k] < p {
                 k += 1;
             }
-            if k < self.pairs.len() && self.pairs[k] == p {
+            let kept = k < self.pairs.len() && self.pairs[k] == p;
+            if kept {
                 state.push(self.state[k]);
                 touching.push(self.touching[k]);
-                force.push(self.force[k]);
             } else {
                 state.push(S::default());
                 touching.push(false);
-                force.push(V::default());
+            }
+            if records {
+                force.push(if kept { self.force[k] } else { V::default() });
             }
         }
         self.pairs.clear();
@@ -90,14 +150,17 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
             })
             .collect();
         moved.sort_unstable_by_key(|m| m.0);
-        let (mut state, mut force) = (Vec::with_capacity(moved.len()), Vec::with_capacity(moved.len()));
+        let records = self.records();
+        let (mut state, mut force) = (Vec::with_capacity(moved.len()), Vec::new());
         for &(_, k, reversed) in &moved {
-            let (mut s, mut f) = (self.state[k], self.force[k]);
+            let (mut s, mut f) = (self.state[k], self.force.get(k).copied().unwrap_or_default());
             if reversed {
                 exchange(&mut s, &mut f);
             }
             state.push(s);
-            force.push(f);
+            if records {
+                force.push(f);
+            }
         }
         self.touching = moved.iter().map(|m| self.touching[m.1]).collect();
         self.pairs = moved.into_iter().map(|m| m.0).collect();
@@ -105,15 +168,38 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
         self.force = force;
     }
 
-    /// Checks that the columns have one entry per pair, the pairs are sorted and unique, and
-    /// their two indices lie below `first` and `second`.
+    /// Keeps the pairs for which `to` gives a new pair, with their columns, in order; `to`
+    /// must keep the kept pairs sorted and unique.
+    pub(crate) fn retain_map(&mut self, mut to: impl FnMut((u32, u32)) -> Option<(u32, u32)>) {
+        let records = self.records();
+        let mut k = 0;
+        for j in 0..self.pairs.len() {
+            let Some(p) = to(self.pairs[j]) else { continue };
+            self.pairs[k] = p;
+            self.state[k] = self.state[j];
+            self.touching[k] = self.touching[j];
+            if records {
+                self.force[k] = self.force[j];
+            }
+            k += 1;
+        }
+        self.pairs.truncate(k);
+        self.state.truncate(k);
+        self.touching.truncate(k);
+        self.force.truncate(k);
+    }
+
+    /// Checks that the columns have one entry per pair (the force column none when forces
+    /// are not recorded), the pairs are sorted and unique, and their two indices lie below
+    /// `first` and `second`.
     pub fn check_consistency(&self, first: usize, second: usize) -> Result<(), dem_core::InputError> {
         let n = self.pairs.len();
         let bad = |detail: String| dem_core::InputError::InvalidShape {
             what: "contact table",
             detail,
         };
-        if self.state.len() != n || self.touching.len() != n || self.force.len() != n {
+        let forces = if self.records() { n } else { 0 };
+        if self.state.len() != n || self.touching.len() != n || self.force.len() != forces {
             return Err(bad(format!("{n} pairs but columns of other lengths")));
         }
         if let Some(w) = self.pairs.windows(2).find(|w| w[0] >= w[1]) {
@@ -141,9 +227,15 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
     pub fn touching(&self) -> &[bool] {
         &self.touching
     }
-    /// Force each candidate put on its second body at the last force evaluation.
-    pub fn forces(&self) -> &[V] {
-        &self.force
+    /// Force each candidate put on its second body at the last force evaluation, or
+    /// [`InputError::NotRecorded`](dem_core::InputError::NotRecorded) when the table keeps
+    /// none ([`ForceRecord`]).
+    pub fn forces(&self) -> Result<&[V], dem_core::InputError> {
+        match self.record {
+            ForceRecord::On => Ok(&self.force),
+            ForceRecord::Pending => Err(not_recorded("no force evaluation since the record began")),
+            ForceRecord::Off => Err(not_recorded("ContactSettings::record_forces is false")),
+        }
     }
     /// Number of touching pairs.
     pub fn contact_count(&self) -> usize {
@@ -158,14 +250,22 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
             .filter(|(_, &t)| t)
             .map(|((&p, s), _)| (p, s))
     }
-    /// The pairs in contact with the force on their second body.
-    pub fn contact_forces(&self) -> impl Iterator<Item = ((u32, u32), V)> + '_ {
-        self.pairs
-            .iter()
-            .zip(&self.force)
-            .zip(&self.touching)
+    /// The pairs in contact with the force on their second body, or the error of
+    /// [`Self::forces`].
+    pub fn contact_forces(&self) -> Result<impl Iterator<Item = ((u32, u32), V)> + '_, dem_core::InputError> {
+        let force = self.forces()?;
+        Ok((self.pairs.iter().zip(force).zip(&self.touching))
             .filter(|(_, &t)| t)
-            .map(|((&p, &f), _)| (p, f))
+            .map(|((&p, &f), _)| (p, f)))
+    }
+}
+
+/// The error for reading contact forces that were not recorded, with why.
+fn not_recorded(why: &'static str) -> dem_core::InputError {
+    dem_core::InputError::NotRecorded {
+        what: "contact forces",
+        why,
+        fix: "set ContactSettings::record_forces to true and evaluate the forces (step) once",
     }
 }
 
@@ -208,7 +308,32 @@ mod tests {
         );
         assert_eq!(t.pairs(), &[(0, 1), (0, 2), (1, 2)]);
         assert_eq!(t.states(), &[3, -1, -2]);
-        assert_eq!(t.forces(), &[30.0, -10.0, -20.0]);
+        assert_eq!(t.force, [30.0, -10.0, -20.0]);
         assert_eq!(t.touching(), &[true, true, false]);
+    }
+
+    #[test]
+    fn an_unrecorded_force_column_stays_empty_and_reads_fail() {
+        let mut t = ContactTable::<i32, f64>::new();
+        t.replace_pairs(&[(0, 1), (0, 2)]);
+        assert_eq!(t.force_record(), ForceRecord::Pending);
+        assert!(matches!(t.forces(), Err(dem_core::InputError::NotRecorded { .. })));
+        t.evaluated();
+        assert_eq!(t.forces().expect("recorded"), &[0.0, 0.0]);
+        t.record_forces(false);
+        t.replace_pairs(&[(0, 1), (1, 2), (2, 3)]);
+        t.renumber(|p| (p, false), |_, _| {});
+        t.retain_map(|p| (p != (1, 2)).then_some(p));
+        t.evaluated();
+        assert_eq!(t.pairs(), &[(0, 1), (2, 3)]);
+        assert!(t.force.is_empty());
+        assert!(t.check_consistency(4, 4).is_ok());
+        let err = t.contact_forces().err().expect("not recorded").to_string();
+        assert!(err.contains("record_forces"), "{err}");
+        // Started again: pending until an evaluation fills the column.
+        t.record_forces(true);
+        assert_eq!((t.force.len(), t.force_record()), (2, ForceRecord::Pending));
+        t.evaluated();
+        assert_eq!(t.force_record(), ForceRecord::On);
     }
 }

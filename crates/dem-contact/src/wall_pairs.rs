@@ -56,7 +56,7 @@ impl<D: WallDim, L: ContactLaw<D>> WallPass<'_, D, L> {
             let (wall, i) = (&walls[wi as usize], i as usize);
             let touching = wall.nearest(x[i]).filter(|&(dist, _, _)| dist < r[i]);
             let Some((dist, _, normal)) = touching else {
-                separate(&mut table.state[k], &mut table.touching[k], &mut table.force[k]);
+                separate(&mut table.state[k], &mut table.touching[k], table.force.get_mut(k));
                 terms.push(None);
                 continue;
             };
@@ -95,7 +95,9 @@ impl<D: WallDim, L: ContactLaw<D>> WallPass<'_, D, L> {
             let params = self.params.get(wall.material(), mat[i]);
             let output = self.law.force(params, &input, &mut table.state[k]);
             table.touching[k] = true;
-            table.force[k] = output.force;
+            if let Some(f) = table.force.get_mut(k) {
+                *f = output.force;
+            }
             let servo = if wall.servo().is_some() {
                 (
                     self.law.stiffness(params, overlap, r[i]).normal,

@@ -88,6 +88,16 @@ pub enum InputError {
         /// Why it was refused.
         detail: String,
     },
+    /// A quantity read that the model does not keep as configured.
+    #[error("{what} are not recorded ({why}); {fix}")]
+    NotRecorded {
+        /// What was read.
+        what: &'static str,
+        /// Why it is not there.
+        why: &'static str,
+        /// The setting to change.
+        fix: &'static str,
+    },
     /// Particles cannot be renumbered: a force stage keeps per-particle indices it cannot
     /// move ([`crate::ForceStage::can_renumber`]).
     #[error(

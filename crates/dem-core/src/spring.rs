@@ -90,8 +90,8 @@ impl<D: Dim> ForceStage<D> for AnchorSprings<D> {
         }
     }
 
-    fn force_magnitude_sum(&self) -> f64 {
-        self.magnitude
+    fn force_magnitude_sum(&self) -> Result<f64, InputError> {
+        Ok(self.magnitude)
     }
 
     fn check_consistency(&self, particles: &Particles<D>) -> Result<(), InputError> {

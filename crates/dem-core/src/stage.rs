@@ -121,9 +121,10 @@ pub trait ForceStage<D: Dim> {
     }
 
     /// Sum over the stage's interactions of the force magnitude, counted once on each body it
-    /// acts on (for the unbalanced-force ratio).
-    fn force_magnitude_sum(&self) -> f64 {
-        0.0
+    /// acts on (for the unbalanced-force ratio), or [`crate::InputError::NotRecorded`] when the
+    /// stage is set not to keep its forces.
+    fn force_magnitude_sum(&self) -> Result<f64, crate::InputError> {
+        Ok(0.0)
     }
 
     /// Checks that a stage read from outside (a restart file) fits `particles`: every index in
@@ -194,9 +195,9 @@ macro_rules! tuple_stage {
                 StageEnergy::default() $(+ $name.energy())+
             }
             #[allow(non_snake_case)]
-            fn force_magnitude_sum(&self) -> f64 {
+            fn force_magnitude_sum(&self) -> Result<f64, crate::InputError> {
                 let ($($name,)+) = self;
-                0.0 $(+ $name.force_magnitude_sum())+
+                Ok(0.0 $(+ $name.force_magnitude_sum()?)+)
             }
             #[allow(non_snake_case)]
             fn check_consistency(&self, p: &Particles<D>) -> Result<(), crate::InputError> {
@@ -232,7 +233,7 @@ impl<D: Dim, S: ForceStage<D> + ?Sized> ForceStage<D> for Box<S> {
     fn energy(&self) -> StageEnergy {
         (**self).energy()
     }
-    fn force_magnitude_sum(&self) -> f64 {
+    fn force_magnitude_sum(&self) -> Result<f64, crate::InputError> {
         (**self).force_magnitude_sum()
     }
     fn check_consistency(&self, p: &Particles<D>) -> Result<(), crate::InputError> {

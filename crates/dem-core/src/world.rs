@@ -854,15 +854,16 @@ impl<D: Dim> World<D> {
     /// largest) magnitude of the unbalanced force on the particles' free degrees of freedom,
     /// divided by the mean magnitude of the forces applied to a particle (contact and other
     /// stage forces, gravity, applied forces). Zero when no force acts at all. Uses the forces
-    /// of the last evaluation; reads only.
-    pub fn unbalanced_force_ratio<S: ForceStage<D>>(&self, stages: &S) -> UnbalancedForce {
+    /// of the last evaluation; reads only. Fails when a stage does not keep its forces
+    /// ([`ForceStage::force_magnitude_sum`]).
+    pub fn unbalanced_force_ratio<S: ForceStage<D>>(&self, stages: &S) -> Result<UnbalancedForce, InputError> {
         let p = &self.particles;
         let n = p.len();
         if n == 0 || self.forces.force.len() != n {
-            return UnbalancedForce::default();
+            return Ok(UnbalancedForce::default());
         }
         let g = self.config.gravity;
-        let mut applied = stages.force_magnitude_sum();
+        let mut applied = stages.force_magnitude_sum()?;
         let (mut sum, mut max) = (0.0f64, 0.0f64);
         for i in 0..n {
             let fa = self.applied_force.get(i).copied().unwrap_or(D::Vector::ZERO);
@@ -880,13 +881,13 @@ impl<D: Dim> World<D> {
         }
         let mean_applied = applied / n as f64;
         if mean_applied == 0.0 {
-            return UnbalancedForce::default();
+            return Ok(UnbalancedForce::default());
         }
-        UnbalancedForce {
+        Ok(UnbalancedForce {
             mean_ratio: sum / n as f64 / mean_applied,
             max_ratio: max / mean_applied,
             mean_applied,
-        }
+        })
     }
 }
 
@@ -961,7 +962,7 @@ impl<D: Dim, S: ForceStage<D>> Simulation<D, S> {
             self.step()?;
             taken += 1;
             if taken.is_multiple_of(check_every) {
-                last = self.world.unbalanced_force_ratio(&self.stages).mean_ratio;
+                last = self.world.unbalanced_force_ratio(&self.stages)?.mean_ratio;
                 if last <= ratio {
                     return Ok(taken);
                 }
@@ -984,8 +985,8 @@ impl<D: Dim, S: ForceStage<D>> Simulation<D, S> {
         self.world.estimate_time_step(&mut self.stages)
     }
 
-    /// The unbalanced-force monitor.
-    pub fn unbalanced_force_ratio(&self) -> UnbalancedForce {
+    /// The unbalanced-force monitor ([`World::unbalanced_force_ratio`]).
+    pub fn unbalanced_force_ratio(&self) -> Result<UnbalancedForce, InputError> {
         self.world.unbalanced_force_ratio(&self.stages)
     }
 }

@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Runs the pack benchmark with this library (examples/bench_pack) and with LAMMPS on the same
 scenes, alternately, on this machine, and prints particle-steps per second (median of the
-repeats), the ratio ours / LAMMPS and peak memory per particle.
+repeats), the ratio ours / LAMMPS, peak memory per particle, and each code's speed on several
+threads (ranks) over its speed on one, paired within each repeat.
 
 LAMMPS is the Debian build (`apt-get install lammps`), run as shared/peers/README.md says:
 one rank with OMP_NUM_THREADS=1, two ranks through mpirun. Its throughput is N x steps over
@@ -97,22 +98,32 @@ def main():
     run(["cargo", "build", "--release", "--quiet", "--example", "bench_pack"], cwd=ROOT)
     binary = os.path.join(ROOT, "target", "release", "examples", "bench_pack")
 
-    rows = []
+    # Each repeat runs every thread count, ours then LAMMPS's, so that the two codes and the
+    # thread counts of one scene are measured close together; the scaling (threads over one
+    # thread) is the median of the ratios within each repeat.
+    threads_list = [int(t) for t in a.threads.split(",")]
+    rows, scaling = [], []
     for scene in a.scenes.split(","):
         dim, size = scene.split(":")
-        for threads in [int(t) for t in a.threads.split(",")]:
-            mine, theirs, mem_mine, mem_theirs, n = [], [], None, None, 0
-            for _ in range(a.repeats):
+        mine = {t: [] for t in threads_list}
+        theirs = {t: [] for t in threads_list}
+        mem_mine, mem_theirs, n = {}, {}, 0
+        for _ in range(a.repeats):
+            for threads in threads_list:
                 r, n, m = ours(binary, dim, size, threads, a.rebuild)
-                mine.append(r)
-                mem_mine = m if mem_mine is None else max(mem_mine, m or 0)
+                mine[threads].append(r)
+                mem_mine[threads] = max(mem_mine.get(threads) or 0, m or 0)
                 r, _, m = lammps(lmp, a.inputs, dim, size, threads, a.rebuild)
-                theirs.append(r)
+                theirs[threads].append(r)
                 if m is not None:
-                    mem_theirs = m if mem_theirs is None else max(mem_theirs, m)
-            o, t = statistics.median(mine), statistics.median(theirs)
-            rows.append((f"{dim.upper()} {size}", threads, o, t, o / t, mem_mine, mem_theirs, n))
+                    mem_theirs[threads] = max(mem_theirs.get(threads, 0), m)
+        for threads in threads_list:
+            o, t = statistics.median(mine[threads]), statistics.median(theirs[threads])
+            rows.append((f"{dim.upper()} {size}", threads, o, t, o / t, mem_mine[threads], mem_theirs.get(threads), n))
             print(f"{dim} {size} threads={threads}: ours {o:.3e}  lammps {t:.3e}  ratio {o / t:.2f}", file=sys.stderr)
+            if threads != 1 and 1 in mine:
+                paired = lambda runs: statistics.median(x / y for x, y in zip(runs[threads], runs[1]))
+                scaling.append((f"{dim.upper()} {size}", threads, paired(mine), paired(theirs)))
 
     per = lambda kib, n: f"{kib * 1024 / n:.0f}" if kib else "-"
     title = "rebuild every step" if a.rebuild else "neighbour list checked every step"
@@ -121,10 +132,18 @@ def main():
         print("|---|---|---|---|---|---|---|")
         for s, th, o, t, r, mm, mt, n in rows:
             print(f"| {s} | {th} | {o:.3e} | {t:.3e} | {r:.2f} | {per(mm, n)} | {per(mt, n)} |")
+        if scaling:
+            print()
+            print("| scene | threads | ours over our 1 thread | LAMMPS over its 1 rank |")
+            print("|---|---|---|---|")
+            for s, th, o, t in scaling:
+                print(f"| {s} | {th} | {o:.2f} | {t:.2f} |")
     else:
         print(f"{'scene':<10} {'threads':>7} {'ours':>11} {'LAMMPS':>11} {'ratio':>6} {'B/p ours':>9} {'B/p LAMMPS':>10}")
         for s, th, o, t, r, mm, mt, n in rows:
             print(f"{s:<10} {th:>7} {o:>11.3e} {t:>11.3e} {r:>6.2f} {per(mm, n):>9} {per(mt, n):>10}")
+        for s, th, o, t in scaling:
+            print(f"{s:<10} {th:>7} threads over one: ours {o:.2f}, LAMMPS {t:.2f}")
 
 
 if __name__ == "__main__":

@@ -72,7 +72,7 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
 
     /// Starts (`on`) or stops keeping each pair's force. Started, the forces are readable
     /// after the next force evaluation; stopped, the column is dropped.
-    pub fn record_forces(&mut self, on: bool) {
+    pub(crate) fn record_forces(&mut self, on: bool) {
         match (on, self.record) {
             (true, ForceRecord::Off) => {
                 self.force = vec![V::default(); self.pairs.len()];

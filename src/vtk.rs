@@ -53,10 +53,17 @@ fn write(
             data,
         }),
     };
-    vtk.export_be(path).map_err(|e| VtkError {
-        path: path.display().to_string(),
-        detail: format!("{e:?}"),
-    })
+    vtk.export_be(path).map_err(|e| VtkError::at(path, format!("{e:?}")))
+}
+
+impl VtkError {
+    /// The error for file `path`.
+    fn at(path: &Path, detail: String) -> Self {
+        VtkError {
+            path: path.display().to_string(),
+            detail,
+        }
+    }
 }
 
 fn vectors<V: Vector>(name: &str, v: impl Iterator<Item = V>, to3: impl Fn(V) -> DVec3) -> Attribute {
@@ -107,10 +114,7 @@ pub fn write_contacts<D: WallDim, L: ContactLaw<D>>(
     world: &World<D>,
     stage: &ContactStage<D, L>,
 ) -> Result<(), VtkError> {
-    let unrecorded = |e: dem_core::InputError| VtkError {
-        path: path.display().to_string(),
-        detail: e.to_string(),
-    };
+    let unrecorded = |e: dem_core::InputError| VtkError::at(path, e.to_string());
     let (pairs, walls) = (
         stage.particle_contacts().contact_forces().map_err(unrecorded)?,
         stage.wall_contacts().contact_forces().map_err(unrecorded)?,

@@ -563,20 +563,26 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             let strain = out.strain_energy.to_array();
             let (friction, viscous) = (out.friction_dissipated.to_array(), out.viscous_dissipated.to_array());
             if whole {
-                // Into the table's force column when it records, else into a scratch array.
-                let mut scratch = [D::Vector::ZERO; LANES];
-                let force: &mut [D::Vector; LANES] = match c.force.get_mut(start..start + LANES) {
-                    Some(column) => column.try_into().expect("a whole batch"),
-                    None => &mut scratch,
+                // Into the table's force column when it records, else into registers.
+                let unrecorded;
+                let force: &[D::Vector; LANES] = match c.force.get_mut(start..start + LANES) {
+                    Some(column) => {
+                        let column: &mut [D::Vector; LANES] = column.try_into().expect("a whole batch");
+                        out.force.store(column);
+                        column
+                    }
+                    None => {
+                        unrecorded = out.force.to_lanes();
+                        &unrecorded
+                    }
                 };
-                out.force.store(force);
                 c.touching[start..start + LANES].fill(true);
                 if TRACK {
                     for l in 0..LANES {
                         book_terms(&mut energy, strain[l], friction[l], viscous[l]);
                     }
                 }
-                let loads = (&*force, &on_i, &on_j);
+                let loads = (force, &on_i, &on_j);
                 sums.touching_batch(&mut c.sums, self.rotation, &pairs, loads, g.largest);
                 continue;
             }

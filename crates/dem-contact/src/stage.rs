@@ -318,7 +318,8 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             self.wall_reference.remove(index);
         }
         let w = index as u32;
-        (self.wall_contacts).retain_map(|(wall, p)| (wall != w).then_some((if wall > w { wall - 1 } else { wall }, p)));
+        self.wall_contacts
+            .retain_map(|(wall, p)| (wall != w).then_some((if wall > w { wall - 1 } else { wall }, p)));
         Ok(())
     }
 

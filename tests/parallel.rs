@@ -22,6 +22,7 @@ fn scene<D: WallDim>(count: usize, side: f64, way: Way) -> Simulation<D, Contact
         gravity,
         vector_lanes: way.lanes,
         track_energy: way.ledger,
+        keep_threads_awake: way.awake,
         sort_every: 50,
         ..WorldConfig::default()
     })
@@ -66,7 +67,7 @@ fn scene<D: WallDim>(count: usize, side: f64, way: Way) -> Simulation<D, Contact
         .with_normal_damping(Dashpot::CriticalRatio(0.2))
         .unwrap();
     // A wide skin gives many candidate pairs, and so many crossing between the kernel's
-    // blocks.
+    // shards.
     let mut contacts = ContactStage::new(LinearLaw, PairTable::uniform(law))
         .with_settings(settings(way.record))
         .unwrap();
@@ -77,7 +78,7 @@ fn scene<D: WallDim>(count: usize, side: f64, way: Way) -> Simulation<D, Contact
 }
 
 /// The scenes' contact settings: a wide skin gives many candidate pairs, and so many crossing
-/// between the kernel's blocks; `record`: whether the contact forces are kept.
+/// between the kernel's shards; `record`: whether the contact forces are kept.
 fn settings(record: bool) -> ContactSettings {
     ContactSettings {
         skin_fraction: 1.0,
@@ -87,13 +88,15 @@ fn settings(record: bool) -> ContactSettings {
 }
 
 /// How a run is made: threads, whether vector lanes are used, whether the energy ledger is
-/// kept (without it, the integrator's plain path runs), and whether the contact forces are.
+/// kept (without it, the integrator's plain path runs), whether the contact forces are, and
+/// whether the pool's other threads are kept awake through a step.
 #[derive(Copy, Clone)]
 struct Way {
     threads: usize,
     lanes: bool,
     ledger: bool,
     record: bool,
+    awake: bool,
 }
 
 /// Runs `checkpoints` x `every` steps the `way` given; returns the restart bytes at each
@@ -131,8 +134,8 @@ fn run<D: WallDim>(way: Way, count: usize, side: f64, checkpoints: usize, every:
     .unwrap()
 }
 
-/// The kernel cuts the particles into blocks of at least 2500 that run in parallel: the scenes
-/// have more than 5000 particles, so that at least two blocks share the work.
+/// The kernel cuts the particles into shards of at least 2500 that run in parallel: the scenes
+/// have more than 5000 particles, so that at least two shards share the work.
 fn same_bits<D: WallDim>(count: usize, side: f64, a: Way, b: Way) {
     assert!(count > 5000);
     let (first, changes) = run::<D>(a, count, side, 3, 100);
@@ -148,8 +151,10 @@ const ONE: Way = Way {
     lanes: true,
     ledger: true,
     record: true,
+    awake: true,
 };
 const TWO: Way = Way { threads: 2, ..ONE };
+const TWO_ASLEEP: Way = Way { awake: false, ..TWO };
 const PAIR_BY_PAIR: Way = Way { lanes: false, ..ONE };
 const NO_LEDGER: Way = Way { ledger: false, ..ONE };
 
@@ -163,11 +168,21 @@ fn one_and_two_threads_give_the_same_bits_2d() {
     same_bits::<D2>(6000, 100.0, ONE, TWO);
 }
 
-/// Where the CPU has no vector lanes both runs go one by one; say so.
+/// Threads left to sleep between a step's regions (`keep_threads_awake: false`) change no bit.
+#[test]
+fn two_threads_left_asleep_give_the_same_bits_2d() {
+    same_bits::<D2>(6000, 100.0, ONE, TWO_ASLEEP);
+}
+
+/// Where the CPU has no vector lanes both runs go one by one; say so (and fail where lanes
+/// are required, [`dem::core::lanes::REQUIRE_LANES`]).
 fn lanes_here() {
     match dem::core::lanes::Isa::detect() {
         Some(isa) => eprintln!("lanes in {}", isa.name()),
-        None => eprintln!("this CPU has no vector lanes: both runs evaluate pairs one by one"),
+        None => {
+            dem::core::lanes::require_lanes_if_asked(0);
+            eprintln!("both runs evaluate pairs one by one");
+        }
     }
 }
 
@@ -269,7 +284,7 @@ fn worlds_stepped_side_by_side_in_one_pool_give_their_own_bits() {
 }
 
 /// Every particle's contact force is the sum of what its contacts in the table put on it, when
-/// the kernel cuts the particles into blocks: pairs crossing into a later block arrive in
+/// the kernel cuts the particles into shards: pairs crossing into a later shard arrive in
 /// phase 2, from what phase 1 set aside (candidates apart among them). Checked against a plain
 /// sum over the contact table, taken in another order, so to round-off.
 fn forces_are_the_sums_of_the_contacts<D: WallDim>(count: usize, side: f64, way: Way) {
@@ -279,7 +294,7 @@ fn forces_are_the_sums_of_the_contacts<D: WallDim>(count: usize, side: f64, way:
             sim.step().unwrap();
         }
         let n = sim.world.particles().len();
-        // The kernel's blocks: one per 2500 particles (at most 16), of equal size.
+        // The kernel's shards: one per 2500 particles (at most 16), of equal size.
         let bound = n.div_ceil((n / 2500).clamp(1, 16));
         let table = sim.stages.particle_contacts();
         let crossing = |&(i, j): &(u32, u32)| (i as usize) < bound && j as usize >= bound;
@@ -321,17 +336,17 @@ fn forces_are_the_sums_of_the_contacts<D: WallDim>(count: usize, side: f64, way:
 }
 
 #[test]
-fn forces_are_the_sums_of_the_contacts_across_blocks_3d() {
+fn forces_are_the_sums_of_the_contacts_across_shards_3d() {
     forces_are_the_sums_of_the_contacts::<D3>(6000, 16.0, ONE);
     forces_are_the_sums_of_the_contacts::<D3>(6000, 16.0, PAIR_BY_PAIR);
 }
 
 #[test]
-fn forces_are_the_sums_of_the_contacts_across_blocks_2d() {
+fn forces_are_the_sums_of_the_contacts_across_shards_2d() {
     forces_are_the_sums_of_the_contacts::<D2>(6000, 80.0, ONE);
 }
 
-/// A linear law that panics at the 3000th pair it evaluates: in one block's phase 1 only,
+/// A linear law that panics at the 3000th pair it evaluates: in one shard's phase 1 only,
 /// while the other thread goes on with the rest.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 struct PanicsOnce;
@@ -362,8 +377,8 @@ impl ContactLaw<D3> for PanicsOnce {
     }
 }
 
-/// A panic in one block on two threads reaches the caller: the thread that goes on to
-/// that block's phase 2 stops waiting for it (else the step would never end; a watchdog
+/// A panic in one shard on two threads reaches the caller: the thread that goes on to
+/// that shard's phase 2 stops waiting for it (else the step would never end; a watchdog
 /// turns that into a failure).
 #[test]
 fn a_panicking_law_on_two_threads_ends_the_step_with_the_panic() {
@@ -387,6 +402,6 @@ fn a_panicking_law_on_two_threads_ends_the_step_with_the_panic() {
     });
     let r = outcome
         .recv_timeout(std::time::Duration::from_secs(120))
-        .expect("the step hung after a panic in one block");
+        .expect("the step hung after a panic in one shard");
     assert_eq!(r.err(), Some(Some("the law fails".to_string())));
 }

@@ -2,29 +2,29 @@
 //! its two particles, on one thread or on many, in vector lanes or pair by pair, with the same
 //! bits.
 //!
-//! The particles are cut into blocks of consecutive indices ([`crate::blocks`]); how many
-//! depends on the number of particles only ([`Blocks::count_for`]), never on the number of
-//! threads. Pairs are sorted by their first particle, so each block owns a run of pairs. Two
+//! The particles are cut into shards of consecutive indices ([`crate::shards`]); how many
+//! depends on the number of particles only ([`Shards::count_for`]), never on the number of
+//! threads. Pairs are sorted by their first particle, so each shard owns a run of pairs. Two
 //! phases:
 //!
-//! 1. each block evaluates its pairs in order and adds every force and moment to its own
+//! 1. each shard evaluates its pairs in order and adds every force and moment to its own
 //!    particles at once: to the first particle always, to the second when it lies in the same
-//!    block. A pair whose second particle lies in a later block ("crossing") sets its force
-//!    and moment on that particle aside, in the block's pair order ([`Deferred`]);
-//! 2. each block adds to its particles the crossing pairs that end there, source block by
-//!    source block in increasing order, in pair order within each, from those records (not
+//!    shard. A pair whose second particle lies in a later shard ("crossing") sets its force
+//!    and moment on that particle aside, in the shard's pair order ([`Deferred`]);
+//! 2. each shard adds to its particles the crossing pairs that end there, source shard by
+//!    source shard in increasing order, in pair order within each, from those records (not
 //!    from the contact table, which is then only written).
 //!
-//! Each particle thus receives its terms in pair order, whatever the schedule. Blocks touch
-//! disjoint particles, and a block's phase 2 starts only once the phase 1 of that block and of
-//! the blocks its arrivals come from are done, so the blocks run on rayon's threads (feature
+//! Each particle thus receives its terms in pair order, whatever the schedule. Shards touch
+//! disjoint particles, and a shard's phase 2 starts only once the phase 1 of that shard and of
+//! the shards its arrivals come from are done, so the shards run on rayon's threads (feature
 //! `parallel`) and results are bit-identical on 1, 2 or more threads. On several threads the
-//! blocks are cut into one run of consecutive blocks per thread; each thread claims its own
+//! shards are cut into one run of consecutive shards per thread; each thread claims its own
 //! run's tasks first (all phase 1, then the wall pass run beside if no thread has taken it,
 //! then all phase 2), then what is left of the others': a thread keeps the same particles in
 //! both phases and in the integration pass, and one that runs out of work takes the rest.
-//! On one thread a block's phase 2 runs right after its phase 1, while its particles are in
-//! cache. Energy sums are per block, added in block order. With particles in spatial order
+//! On one thread a shard's phase 2 runs right after its phase 1, while its particles are in
+//! cache. Energy sums are per shard, added in shard order. With particles in spatial order
 //! (as a lattice, or after sorting by cell) few pairs cross.
 //!
 //! In phase 1, with a lane token ([`dem_core::lanes`]: AVX-512 or AVX2), the geometry and
@@ -35,16 +35,16 @@
 //! columns in flight the hardware's prefetcher alone leaves the kernel waiting on memory at
 //! 1e6 particles.
 
-use crate::blocks::Blocks;
 use crate::law::{ContactInput, ContactLanes, ContactLaw, ContactOutput};
 use crate::pairs::PairTable;
+use crate::shards::Shards;
 use crate::stage::ContactSettings;
 use crate::table::ContactTable;
 #[cfg(target_arch = "x86_64")]
 use dem_core::lanes::{Avx2, Avx512};
 use dem_core::lanes::{F64s, Isa, Lanes, Mask, Simd, LANES};
 use dem_core::{
-    AngularLanes, Dim, ForceBuffers, Particles, Periodic, Spin, StageEnergy, StepError, Vector, VectorLanes,
+    AngularLanes, BusyWait, Dim, ForceBuffers, Particles, Periodic, StageEnergy, StepError, Vector, VectorLanes,
 };
 #[cfg(feature = "parallel")]
 use std::sync::atomic::AtomicUsize;
@@ -74,7 +74,7 @@ const PREFETCH_AHEAD: usize = 8 * LANES;
 /// Measured on the benchmark pack (median of 6 alternated runs, one thread): 6-17% faster at
 /// 1e5 and 1e6 particles, in 2D and 3D, and no slower at 1e4, whose columns stay in cache.
 #[inline(always)]
-fn prefetch_batch<D: Dim, S, T: Simd>(t: T, c: &BlockColumns<'_, D, S>, k: usize) {
+fn prefetch_batch<D: Dim, S, T: Simd>(t: T, c: &ShardColumns<'_, D, S>, k: usize) {
     /// Bytes per cache line.
     const LINE: usize = 64;
     #[inline(always)]
@@ -98,7 +98,7 @@ fn prefetch_batch<D: Dim, S, T: Simd>(t: T, c: &BlockColumns<'_, D, S>, k: usize
 /// opposite, the second the second).
 type PairLoads<D> = (<D as Dim>::Vector, <D as Dim>::Angular, <D as Dim>::Angular);
 
-/// What the crossing pairs set aside in phase 1 for phase 2, in each block's pair order: the
+/// What the crossing pairs set aside in phase 1 for phase 2, in each shard's pair order: the
 /// force and (with rotation, else empty) the moment on each one's second particle. A pair that
 /// does not touch leaves -0.0 in every component, the one value whose addition changes no sum,
 /// so phase 2 adds every entry with no test and the sums keep the bits of adding touching
@@ -128,8 +128,8 @@ struct PairGeometry<D: Dim, T: Simd> {
     largest: usize,
 }
 
-/// Adds the touching pairs of one block onto its particles, pair by pair in pair order: onto
-/// the first particle always, onto the second when it lies in the block, else its moment
+/// Adds the touching pairs of one shard onto its particles, pair by pair in pair order: onto
+/// the first particle always, onto the second when it lies in the shard, else its moment
 /// set aside for phase 2.
 ///
 /// The first particle's sums are held in registers over its run of pairs: pairs come sorted
@@ -138,20 +138,20 @@ struct PairGeometry<D: Dim, T: Simd> {
 /// so with the same bits.
 ///
 /// When the sums start from zero, they are set to zero a stretch at a time just ahead of the
-/// first pair that reaches them, not in a pass of their own before the block: the pairs reach
+/// first pair that reaches them, not in a pass of their own before the shard: the pairs reach
 /// the particles in increasing order of their first index, and the second lies ahead of it,
 /// so every sum is zeroed before any term lands on it, while its cache line is being fetched
 /// for that term anyway. A whole batch of touching pairs readies everything up to its
-/// largest index at once, the block's end when one of its pairs crosses, so that its loop
-/// neither tests nor zeroes. What no pair reaches is zeroed at the block's end
+/// largest index at once, the shard's end when one of its pairs crosses, so that its loop
+/// neither tests nor zeroes. What no pair reaches is zeroed at the shard's end
 /// ([`Self::finish`]).
 #[derive(Clone, Copy)]
-struct BlockSums<D: Dim> {
-    /// The held particle (index in the block; none at first) and its force and moment.
+struct ShardSums<D: Dim> {
+    /// The held particle (index in the shard; none at first) and its force and moment.
     held: (usize, D::Vector, D::Angular),
     /// Crossing pairs seen so far.
     crossing: usize,
-    /// The sums before this index in the block are ready for terms (zeroed when asked).
+    /// The sums before this index in the shard are ready for terms (zeroed when asked).
     ready: usize,
 }
 
@@ -165,18 +165,18 @@ type BatchLoads<'a, D> = (
 /// How many sums past the one a pair reaches are zeroed with it.
 const ZERO_AHEAD: usize = 64;
 
-impl<D: Dim> BlockSums<D> {
-    /// The sums of the block of `c`; with `zero`, they start from zero.
+impl<D: Dim> ShardSums<D> {
+    /// The sums of the shard of `c`; with `zero`, they start from zero.
     #[inline(always)]
     fn new(c: &SumColumns<'_, D>, zero: bool) -> Self {
-        BlockSums {
+        ShardSums {
             held: (usize::MAX, D::Vector::ZERO, D::Angular::ZERO),
             crossing: 0,
             ready: if zero { 0 } else { c.out_force.len() },
         }
     }
 
-    /// Makes sum `l` (an index in the block) ready for terms: zeroes the stretch from the
+    /// Makes sum `l` (an index in the shard) ready for terms: zeroes the stretch from the
     /// first not ready up to `l` and [`ZERO_AHEAD`] past it.
     #[inline(always)]
     fn make_ready(&mut self, c: &mut SumColumns<'_, D>, l: usize) {
@@ -187,7 +187,7 @@ impl<D: Dim> BlockSums<D> {
         }
     }
 
-    /// Ends the block's pairs: writes the held sums back and zeroes what no pair reached.
+    /// Ends the shard's pairs: writes the held sums back and zeroes what no pair reached.
     #[inline(always)]
     fn finish(&mut self, c: &mut SumColumns<'_, D>) {
         self.flush(c);
@@ -207,7 +207,7 @@ impl<D: Dim> BlockSums<D> {
         loads: PairLoads<D>,
     ) {
         if touches {
-            // The sums the pair reaches, ready: j's when in the block (past i's), else i's.
+            // The sums the pair reaches, ready: j's when in the shard (past i's), else i's.
             let (li, lj) = (i - c.first, j - c.first);
             self.make_ready(c, if lj < c.out_force.len() { lj } else { li });
             if rotation {
@@ -264,7 +264,7 @@ impl<D: Dim> BlockSums<D> {
     }
 
     /// Touching pair `(i, j)`, the next in pair order, with force `f` on `j` and moments
-    /// `on_i`, `on_j`: taken off the held sums of `i`, added to `j` in the block, else set
+    /// `on_i`, `on_j`: taken off the held sums of `i`, added to `j` in the shard, else set
     /// aside. The sums it reaches are ready ([`Self::make_ready`]); with `ROTATION`, the
     /// moment sums are as long as the force sums.
     #[inline(always)]
@@ -282,7 +282,7 @@ impl<D: Dim> BlockSums<D> {
         }
         self.held.1 -= f;
         self.held.2 -= on_i;
-        // j > i >= first: j lies in the block exactly when its offset indexes the sums.
+        // j > i >= first: j lies in the shard exactly when its offset indexes the sums.
         let lj = j - c.first;
         if lj < c.out_force.len() {
             c.out_force[lj] += f;
@@ -316,8 +316,8 @@ impl<D: Dim> BlockSums<D> {
     }
 }
 
-/// One block's share of the columns: its pairs' columns, and the sums its pairs add to.
-struct BlockColumns<'t, D: Dim, S> {
+/// One shard's share of the columns: its pairs' columns, and the sums its pairs add to.
+struct ShardColumns<'t, D: Dim, S> {
     pairs: &'t [(u32, u32)],
     state: &'t mut [S],
     touching: &'t mut [bool],
@@ -325,12 +325,12 @@ struct BlockColumns<'t, D: Dim, S> {
     sums: SumColumns<'t, D>,
 }
 
-/// What one block's pairs add to: its particles' force and moment sums, and what its
+/// What one shard's pairs add to: its particles' force and moment sums, and what its
 /// crossing pairs set aside.
 struct SumColumns<'t, D: Dim> {
-    /// Index of the block's first particle.
+    /// Index of the shard's first particle.
     first: usize,
-    /// Forces and moments on the second particle of the block's crossing pairs.
+    /// Forces and moments on the second particle of the shard's crossing pairs.
     deferred_force: &'t mut [D::Vector],
     deferred_moment: &'t mut [D::Angular],
     out_force: &'t mut [D::Vector],
@@ -338,7 +338,7 @@ struct SumColumns<'t, D: Dim> {
 }
 
 impl<D: Dim> SumColumns<'_, D> {
-    /// Sets the force and moment sums of the block's particles `range` to zero. Not inlined:
+    /// Sets the force and moment sums of the shard's particles `range` to zero. Not inlined:
     /// rare, and so the pair loops' sums stay in registers.
     #[inline(never)]
     fn zero_sums(&mut self, range: std::ops::Range<usize>) {
@@ -435,15 +435,15 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         }))
     }
 
-    /// Phase 1 for one block, pair by pair: evaluates its pairs and adds what lands on its
+    /// Phase 1 for one shard, pair by pair: evaluates its pairs and adds what lands on its
     /// own particles.
-    fn block_scalar<const PERIODIC: bool, const TRACK: bool>(
+    fn shard_scalar<const PERIODIC: bool, const TRACK: bool>(
         &self,
-        c: &mut BlockColumns<'_, D, L::State>,
+        c: &mut ShardColumns<'_, D, L::State>,
         zero: bool,
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
-        let mut sums = BlockSums::new(&c.sums, zero);
+        let mut sums = ShardSums::new(&c.sums, zero);
         for k in 0..c.pairs.len() {
             let (i, j) = c.pairs[k];
             let touch = self.contact::<PERIODIC, TRACK>(
@@ -511,19 +511,19 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         }
     }
 
-    /// Phase 1 for one block, [`LANES`] pairs at a time: the geometry and the law for all
-    /// lanes at once, then, pair by pair in order, what [`Self::block_scalar`] does with the
-    /// results. The same bits as [`Self::block_scalar`].
+    /// Phase 1 for one shard, [`LANES`] pairs at a time: the geometry and the law for all
+    /// lanes at once, then, pair by pair in order, what [`Self::shard_scalar`] does with the
+    /// results. The same bits as [`Self::shard_scalar`].
     #[inline(always)]
-    fn block_lanes<const PERIODIC: bool, const TRACK: bool, T: Simd>(
+    fn shard_lanes<const PERIODIC: bool, const TRACK: bool, T: Simd>(
         &self,
         t: T,
-        c: &mut BlockColumns<'_, D, L::State>,
+        c: &mut ShardColumns<'_, D, L::State>,
         zero: bool,
     ) -> Result<StageEnergy, StepError> {
         let mut energy = StageEnergy::default();
         let mat = self.particles.material();
-        let mut sums = BlockSums::new(&c.sums, zero);
+        let mut sums = ShardSums::new(&c.sums, zero);
         for (index, batch) in c.pairs.chunks(LANES).enumerate() {
             let start = index * LANES;
             let len = batch.len();
@@ -623,57 +623,57 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         Ok(energy)
     }
 
-    /// [`Self::block_lanes`] compiled for AVX-512.
+    /// [`Self::shard_lanes`] compiled for AVX-512.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl")]
-    fn block_lanes_avx512<const PERIODIC: bool, const TRACK: bool>(
+    fn shard_lanes_avx512<const PERIODIC: bool, const TRACK: bool>(
         &self,
         t: Avx512,
-        c: &mut BlockColumns<'_, D, L::State>,
+        c: &mut ShardColumns<'_, D, L::State>,
         zero: bool,
     ) -> Result<StageEnergy, StepError> {
-        self.block_lanes::<PERIODIC, TRACK, _>(t, c, zero)
+        self.shard_lanes::<PERIODIC, TRACK, _>(t, c, zero)
     }
 
-    /// [`Self::block_lanes`] compiled for AVX2.
+    /// [`Self::shard_lanes`] compiled for AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn block_lanes_avx2<const PERIODIC: bool, const TRACK: bool>(
+    fn shard_lanes_avx2<const PERIODIC: bool, const TRACK: bool>(
         &self,
         t: Avx2,
-        c: &mut BlockColumns<'_, D, L::State>,
+        c: &mut ShardColumns<'_, D, L::State>,
         zero: bool,
     ) -> Result<StageEnergy, StepError> {
-        self.block_lanes::<PERIODIC, TRACK, _>(t, c, zero)
+        self.shard_lanes::<PERIODIC, TRACK, _>(t, c, zero)
     }
 
-    /// Phase 1 for one block (with `zero`, its sums start from zero): in lanes when the
+    /// Phase 1 for one shard (with `zero`, its sums start from zero): in lanes when the
     /// kernel has the token, else pair by pair.
-    fn block_pairs<const PERIODIC: bool, const TRACK: bool>(
+    fn shard_pairs<const PERIODIC: bool, const TRACK: bool>(
         &self,
-        c: &mut BlockColumns<'_, D, L::State>,
+        c: &mut ShardColumns<'_, D, L::State>,
         zero: bool,
     ) -> Result<StageEnergy, StepError> {
         match self.simd {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the token exists only when the CPU has AVX-512F and VL.
-            Some(Isa::Avx512(t)) => unsafe { self.block_lanes_avx512::<PERIODIC, TRACK>(t, c, zero) },
+            Some(Isa::Avx512(t)) => unsafe { self.shard_lanes_avx512::<PERIODIC, TRACK>(t, c, zero) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the token exists only when the CPU has AVX2.
-            Some(Isa::Avx2(t)) => unsafe { self.block_lanes_avx2::<PERIODIC, TRACK>(t, c, zero) },
-            None => self.block_scalar::<PERIODIC, TRACK>(c, zero),
+            Some(Isa::Avx2(t)) => unsafe { self.shard_lanes_avx2::<PERIODIC, TRACK>(t, c, zero) },
+            None => self.shard_scalar::<PERIODIC, TRACK>(c, zero),
         }
     }
 
-    /// The columns of every block, one after another: `table`, `deferred` and `out` cut at
-    /// the blocks' bounds.
-    fn block_columns<'t>(
-        blocks: &'t Blocks,
+    /// The columns of every shard, one after another: `table`, `deferred` and `out` cut at
+    /// the shards' bounds.
+    fn shard_columns<'t>(
+        shards: &'t Shards,
         table: &'t mut ContactTable<L::State, D::Vector>,
         deferred: &'t mut Deferred<D>,
         out: &'t mut ForceBuffers<D>,
-    ) -> impl Iterator<Item = BlockColumns<'t, D, L::State>> {
-        let size = blocks.size;
+    ) -> impl Iterator<Item = ShardColumns<'t, D, L::State>> {
+        let size = shards.size;
         let (mut pairs, mut state, mut touching, mut force) = (
             &table.pairs[..],
             &mut table.state[..],
@@ -684,9 +684,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let mut def_moment = &mut deferred.moment[..];
         let mut of = &mut out.force[..];
         let mut om = &mut out.moment[..];
-        (0..blocks.count()).map(move |b| {
-            let np = blocks.pair_start[b + 1] - blocks.pair_start[b];
-            let nc = blocks.crossing_start[b + 1] - blocks.crossing_start[b];
+        (0..shards.count()).map(move |b| {
+            let np = shards.pair_start[b + 1] - shards.pair_start[b];
+            let nc = shards.crossing_start[b + 1] - shards.crossing_start[b];
             let nn = of.len().min(size);
             let (p, rest) = pairs.split_at(np);
             pairs = rest;
@@ -705,7 +705,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             of = rest;
             let (m, rest) = cut(std::mem::take(&mut om), nn);
             om = rest;
-            BlockColumns::<D, L::State> {
+            ShardColumns::<D, L::State> {
                 pairs: p,
                 state: s,
                 touching: t,
@@ -721,39 +721,39 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         })
     }
 
-    /// Evaluates every pair of `table` (indexed by `blocks`) and adds the forces and moments
-    /// to `out`, block by block; with `zero`, each block's sums start from zero (zeroed as its
-    /// pairs reach them, [`BlockSums`]). `deferred` is scratch for what the crossing pairs set
+    /// Evaluates every pair of `table` (indexed by `shards`) and adds the forces and moments
+    /// to `out`, shard by shard; with `zero`, each shard's sums start from zero (zeroed as its
+    /// pairs reach them, [`ShardSums`]). `deferred` is scratch for what the crossing pairs set
     /// aside. `beside` is other work that touches none of these (the wall contacts' first
     /// pass); its result is returned.
     ///
-    /// On one thread each block's phase 2 runs right after its phase 1, while its particles
-    /// are in cache (the crossing pairs ending in a block all start in earlier blocks), and
+    /// On one thread each shard's phase 2 runs right after its phase 1, while its particles
+    /// are in cache (the crossing pairs ending in a shard all start in earlier shards), and
     /// `beside` runs last, not at all when a pair fails. On several, each thread claims the
-    /// tasks of its own run of blocks first ([`Claims`]): every phase 1, then `beside` (the
+    /// tasks of its own run of shards first ([`Claims`]): every phase 1, then `beside` (the
     /// first thread there takes it), then every phase 2, each waiting for the phase 1 of its
-    /// block and of the blocks its arrivals come from. A thread done with its own tasks goes
+    /// shard and of the shards its arrivals come from. A thread done with its own tasks goes
     /// on with the others' left over. Either way every particle receives the same
     /// terms in the same order.
     #[allow(clippy::too_many_arguments)]
     pub fn run<const PERIODIC: bool, const TRACK: bool, R: Send>(
         &self,
         table: &mut ContactTable<L::State, D::Vector>,
-        blocks: &Blocks,
+        shards: &Shards,
         deferred: &mut Deferred<D>,
         out: &mut ForceBuffers<D>,
         zero: bool,
         energy: &mut StageEnergy,
         beside: impl FnOnce() -> R + Send,
     ) -> Result<R, StepError> {
-        deferred.force.resize(blocks.crossings(), D::Vector::ZERO);
-        let moments = if self.rotation { blocks.crossings() } else { 0 };
+        deferred.force.resize(shards.crossings(), D::Vector::ZERO);
+        let moments = if self.rotation { shards.crossings() } else { 0 };
         deferred.moment.resize(moments, D::Angular::ZERO);
-        let count = blocks.count();
-        let mut columns = Self::block_columns(blocks, table, deferred, out);
+        let count = shards.count();
+        let mut columns = Self::shard_columns(shards, table, deferred, out);
         let run = Evaluation {
             kernel: self,
-            blocks,
+            shards,
             zero,
             columns: std::array::from_fn(|_| Mutex::new(columns.next())),
             finished: std::array::from_fn(|_| OnceLock::new()),
@@ -786,8 +786,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     }
 }
 
-/// The blocks' tasks as the threads claim them: the blocks cut into one run of consecutive
-/// blocks per thread, each thread claiming its own run's tasks first, in order, then the
+/// The shards' tasks as the threads claim them: the shards cut into one run of consecutive
+/// shards per thread, each thread claiming its own run's tasks first, in order, then the
 /// other runs' left over. So a thread works on the same particles in both phases, and in the
 /// integration pass, whose chunks rayon splits the same way (the first thread the first
 /// half): their rows stay in its core's cache instead of moving between the cores.
@@ -795,8 +795,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
 struct Claims {
     runs: usize,
     count: usize,
-    /// The next unclaimed block of each run, for phase 1 and phase 2.
-    next: [[AtomicUsize; Blocks::MAX]; 2],
+    /// The next unclaimed shard of each run, for phase 1 and phase 2.
+    next: [[AtomicUsize; Shards::MAX]; 2],
 }
 
 #[cfg(feature = "parallel")]
@@ -811,7 +811,7 @@ impl Claims {
         }
     }
 
-    /// The next block whose task `phase` (0 or 1) `worker` takes: from its own run first.
+    /// The next shard whose task `phase` (0 or 1) `worker` takes: from its own run first.
     fn claim(&self, phase: usize, worker: usize) -> Option<usize> {
         (0..self.runs).find_map(|k| {
             let r = (worker + k) % self.runs;
@@ -821,13 +821,13 @@ impl Claims {
     }
 }
 
-/// A block's force and moment sums.
+/// A shard's force and moment sums.
 type Sums<'t, D> = (&'t mut [<D as Dim>::Vector], &'t mut [<D as Dim>::Angular]);
 
-/// A block's columns until its phase 1 takes them.
-type Pending<'t, D, S> = Mutex<Option<BlockColumns<'t, D, S>>>;
+/// A shard's columns until its phase 1 takes them.
+type Pending<'t, D, S> = Mutex<Option<ShardColumns<'t, D, S>>>;
 
-/// What phase 1 of a block leaves behind: its energy (or the error that stopped it), the
+/// What phase 1 of a shard leaves behind: its energy (or the error that stopped it), the
 /// record of its crossing pairs, and its particles' sums for phase 2.
 struct Finished<'t, D: Dim> {
     energy: Result<StageEnergy, StepError>,
@@ -835,15 +835,15 @@ struct Finished<'t, D: Dim> {
     sums: Mutex<Sums<'t, D>>,
 }
 
-/// One evaluation's blocks between their two phases: each block's columns until its phase 1
+/// One evaluation's shards between their two phases: each shard's columns until its phase 1
 /// takes them, then what that phase leaves for phase 2.
 struct Evaluation<'k, 't, D: Dim, L: ContactLaw<D>> {
     kernel: &'k PairKernel<'k, D, L>,
-    blocks: &'t Blocks,
+    shards: &'t Shards,
     zero: bool,
-    /// Held in arrays (blocks beyond the count stay empty), so that a step allocates nothing.
-    columns: [Pending<'t, D, L::State>; Blocks::MAX],
-    finished: [OnceLock<Finished<'t, D>>; Blocks::MAX],
+    /// Held in arrays (shards beyond the count stay empty), so that a step allocates nothing.
+    columns: [Pending<'t, D, L::State>; Shards::MAX],
+    finished: [OnceLock<Finished<'t, D>>; Shards::MAX],
     /// Set when a phase 1 panics, so that no phase 2 waits for it for ever.
     abandoned: AtomicBool,
 }
@@ -866,11 +866,11 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 }
 
 impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
-    /// Phase 1 of block `b` (see [`PairKernel::run`]), once.
+    /// Phase 1 of shard `b` (see [`PairKernel::run`]), once.
     fn phase_1<const PERIODIC: bool, const TRACK: bool>(&self, b: usize) {
         let _flag = AbandonOnPanic(&self.abandoned);
-        let mut c = lock(&self.columns[b]).take().expect("a block's phase 1 runs once");
-        let energy = self.kernel.block_pairs::<PERIODIC, TRACK>(&mut c, self.zero);
+        let mut c = lock(&self.columns[b]).take().expect("a shard's phase 1 runs once");
+        let energy = self.kernel.shard_pairs::<PERIODIC, TRACK>(&mut c, self.zero);
         let (rf, rm) = (
             std::mem::take(&mut c.sums.deferred_force),
             std::mem::take(&mut c.sums.deferred_moment),
@@ -883,16 +883,16 @@ impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
                 std::mem::take(&mut c.sums.out_moment),
             )),
         };
-        assert!(self.finished[b].set(done).is_ok(), "a block finishes once");
+        assert!(self.finished[b].set(done).is_ok(), "a shard finishes once");
     }
 
-    /// Phase 2 of block `d`: adds the crossing pairs that end there, run by run of source
-    /// blocks, from what their phase 1 set aside. Each particle's terms come in pair order.
+    /// Phase 2 of shard `d`: adds the crossing pairs that end there, run by run of source
+    /// shards, from what their phase 1 set aside. Each particle's terms come in pair order.
     fn phase_2(&self, d: usize) {
         let Some(own) = self.wait_for(d) else { return };
         let mut sums = lock(&own.sums);
         let (force, moment) = &mut *sums;
-        for (s, run) in self.blocks.runs_into(d) {
+        for (s, run) in self.shards.runs_into(d) {
             let Some(source) = self.wait_for(s) else { return };
             let (rf, rm) = source.record;
             for &(rank, l) in run {
@@ -904,10 +904,10 @@ impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
         }
     }
 
-    /// What phase 1 of block `b` left, once it is there (spinning meanwhile); none when a
+    /// What phase 1 of shard `b` left, once it is there (spinning meanwhile); none when a
     /// phase 1 panicked.
     fn wait_for(&self, b: usize) -> Option<&Finished<'t, D>> {
-        let mut spin = Spin::default();
+        let mut spin = BusyWait::default();
         loop {
             if let Some(f) = self.finished[b].get() {
                 return Some(f);
@@ -919,9 +919,9 @@ impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
         }
     }
 
-    /// Claims and runs tasks as `worker` until none is left: phase 1 of every block,
+    /// Claims and runs tasks as `worker` until none is left: phase 1 of every shard,
     /// `beside` (its result put in `result`) unless another thread took it, phase 2 of every
-    /// block, each phase from the worker's own run of blocks first.
+    /// shard, each phase from the worker's own run of shards first.
     #[cfg(feature = "parallel")]
     fn claim_tasks<const PERIODIC: bool, const TRACK: bool, R>(
         &self,
@@ -944,18 +944,18 @@ impl<'t, D: Dim, L: ContactLaw<D>> Evaluation<'_, 't, D, L> {
         }
     }
 
-    /// Adds the blocks' energy in block order; the first block's error, if any.
+    /// Adds the shards' energy in shard order; the first shard's error, if any.
     fn add_energy_to(self, energy: &mut StageEnergy) -> Result<(), StepError> {
-        let count = self.blocks.count();
+        let count = self.shards.count();
         for f in self.finished.into_iter().take(count) {
-            let f = f.into_inner().expect("blocks before a failed one have finished");
+            let f = f.into_inner().expect("shards before a failed one have finished");
             add_energy(energy, &f.energy?);
         }
         Ok(())
     }
 }
 
-/// Adds a block's stored energy and losses to the stage's account.
+/// Adds a shard's stored energy and losses to the stage's account.
 #[inline]
 fn add_energy(energy: &mut StageEnergy, part: &StageEnergy) {
     book_terms(energy, part.strain, part.friction, part.viscous);

@@ -9,9 +9,9 @@
 //!   1979, PFC's linear model) and [`HertzMindlin`]. Walls use the same law as particles.
 //! * The contact table ([`ContactTable`]) keeps states contiguous and sorted by pair, and
 //!   carries them over between neighbour-list builds.
-//! * The kernel (`kernel` module) evaluates the pairs by blocks of particles, on rayon's
+//! * The kernel (`kernel` module) evaluates the pairs by shards of particles, on rayon's
 //!   threads with the `parallel` feature, with the same bits on any number of threads; keep
-//!   particles in spatial order (as a lattice is) so that few pairs cross between blocks.
+//!   particles in spatial order (as a lattice is) so that few pairs cross between shards.
 //!
 //! Sign conventions and units are those of dem-core: the normal points from body 1 to body 2
 //! and the law returns the force on body 2.
@@ -31,7 +31,6 @@ pub trait MaybeSerde {}
 impl<T> MaybeSerde for T {}
 
 pub mod analytic;
-mod blocks;
 pub mod boundary;
 mod dashpot;
 mod hertz;
@@ -42,6 +41,7 @@ mod linear;
 pub mod measure;
 pub mod packing;
 mod pairs;
+mod shards;
 mod stage;
 mod table;
 mod wall;

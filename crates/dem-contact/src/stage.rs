@@ -8,11 +8,11 @@
 //! tree). Each step every candidate is tested for overlap, and touching pairs go through the
 //! law with their state; a pair that separates loses its state.
 
-use crate::blocks::Blocks;
 use crate::boundary::{Boundary, Servo};
 use crate::kernel::{Deferred, PairKernel};
 use crate::law::ContactLaw;
 use crate::pairs::PairTable;
+use crate::shards::Shards;
 use crate::table::ContactTable;
 use crate::wall::WallDim;
 use crate::wall_pairs::{add_wall_terms, WallPass, WallTerm};
@@ -135,7 +135,7 @@ fn largest_of<V: Vector>(a: &[V], b: &[V], f: impl Fn((&V, &V)) -> f64 + Sync + 
 fn particle_pairs<D: dem_core::Dim, L: ContactLaw<D>, R: Send>(
     kernel: &PairKernel<'_, D, L>,
     table: &mut ContactTable<L::State, D::Vector>,
-    blocks: &Blocks,
+    shards: &Shards,
     deferred: &mut Deferred<D>,
     ctx: &StageContext<'_, D>,
     out: &mut ForceBuffers<D>,
@@ -144,10 +144,10 @@ fn particle_pairs<D: dem_core::Dim, L: ContactLaw<D>, R: Send>(
 ) -> Result<R, StepError> {
     let zero = ctx.zero_forces;
     match (kernel.periodic.is_periodic(), ctx.track_energy) {
-        (false, false) => kernel.run::<false, false, R>(table, blocks, deferred, out, zero, energy, beside),
-        (false, true) => kernel.run::<false, true, R>(table, blocks, deferred, out, zero, energy, beside),
-        (true, false) => kernel.run::<true, false, R>(table, blocks, deferred, out, zero, energy, beside),
-        (true, true) => kernel.run::<true, true, R>(table, blocks, deferred, out, zero, energy, beside),
+        (false, false) => kernel.run::<false, false, R>(table, shards, deferred, out, zero, energy, beside),
+        (false, true) => kernel.run::<false, true, R>(table, shards, deferred, out, zero, energy, beside),
+        (true, false) => kernel.run::<true, false, R>(table, shards, deferred, out, zero, energy, beside),
+        (true, true) => kernel.run::<true, true, R>(table, shards, deferred, out, zero, energy, beside),
     }
 }
 
@@ -170,9 +170,9 @@ pub struct ContactStage<D: WallDim, L: ContactLaw<D>> {
     particle_contacts: ContactTable<L::State, D::Vector>,
     wall_contacts: ContactTable<L::State, D::Vector>,
     energy: StageEnergy,
-    /// The kernel's block index of the pairs, and what its crossing pairs set aside.
+    /// The kernel's shard index of the pairs, and what its crossing pairs set aside.
     #[cfg_attr(feature = "serde", serde(skip))]
-    blocks: Blocks,
+    shards: Shards,
     #[cfg_attr(feature = "serde", serde(skip))]
     deferred: Deferred<D>,
     /// What each wall contact puts on its particle and wall, between the two wall passes.
@@ -197,7 +197,7 @@ where
             particle_contacts: self.particle_contacts.clone(),
             wall_contacts: self.wall_contacts.clone(),
             energy: self.energy,
-            blocks: self.blocks.clone(),
+            shards: self.shards.clone(),
             deferred: self.deferred.clone(),
             wall_terms: self.wall_terms.clone(),
         }
@@ -229,7 +229,7 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             particle_contacts: ContactTable::new(),
             wall_contacts: ContactTable::new(),
             energy: StageEnergy::default(),
-            blocks: Blocks::default(),
+            shards: Shards::default(),
             deferred: Deferred::default(),
             wall_terms: Vec::new(),
         }
@@ -457,8 +457,8 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
         }
         self.energy.strain = 0.0;
         let build = (self.list.rebuilds, p.len());
-        if self.blocks.built_for != Some(build) {
-            self.blocks.build(&self.particle_contacts.pairs, p.len(), build.0);
+        if self.shards.built_for != Some(build) {
+            self.shards.build(&self.particle_contacts.pairs, p.len(), build.0);
         }
         let kernel = PairKernel {
             law: &self.law,
@@ -478,11 +478,11 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
         };
         // The wall contacts' first pass touches nothing the kernel does: it runs alongside.
         let walls_first_pass = || walls.evaluate(ctx, &self.walls, &mut self.wall_contacts, &mut self.wall_terms);
-        let (table, blocks, deferred) = (&mut self.particle_contacts, &self.blocks, &mut self.deferred);
+        let (table, shards, deferred) = (&mut self.particle_contacts, &self.shards, &mut self.deferred);
         particle_pairs(
             &kernel,
             table,
-            blocks,
+            shards,
             deferred,
             ctx,
             out,
@@ -583,7 +583,7 @@ impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
         Ok(pairs.chain(walls).sum())
     }
 
-    /// Yes: the kernel's blocks cover every particle, and each zeroes its particles' sums a
+    /// Yes: the kernel's shards cover every particle, and each zeroes its particles' sums a
     /// stretch at a time just before its pairs first add to them (the rest at its end).
     fn zeroes_forces(&self) -> bool {
         true

@@ -11,7 +11,7 @@
 //! through the step's serial parts: that is the price, paid only in steps whose regions are
 //! parallel. Scheduling only: no result depends on it.
 
-use crate::Spin;
+use crate::BusyWait;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -39,7 +39,7 @@ impl Awake {
                     return;
                 }
                 // With no job, spin: the core never goes idle.
-                let mut idle = Spin::default();
+                let mut idle = BusyWait::default();
                 while !stop.load(Ordering::Acquire) {
                     if rayon::yield_now() != Some(rayon::Yield::Executed) {
                         idle.round();

@@ -278,7 +278,8 @@ impl Isa {
 /// Runs `body` with `t` bound to every lane token this CPU has, widest first (the body is
 /// expanded once per token type), and gives how many that was: for tests that a lane
 /// computation (a contact law's `force_lanes`, say) gives the scalar bits with each
-/// instruction set. `for_each_simd!(check)` calls the generic function `check(t)`.
+/// instruction set. `for_each_simd!(check)` calls the generic function `check(t)`. When no
+/// token runs, [`require_lanes_if_asked`] decides whether that is a failure.
 #[macro_export]
 macro_rules! for_each_simd {
     (|$t:ident| $body:expr) => {{
@@ -294,11 +295,30 @@ macro_rules! for_each_simd {
                 tokens += 1;
             }
         }
-        tokens
+        $crate::lanes::require_lanes_if_asked(tokens)
     }};
     ($check:expr) => {
         $crate::for_each_simd!(|t| $check(t))
     };
+}
+
+/// The environment variable that makes a test without lanes fail: CI sets it on x86-64,
+/// where every machine it runs on has AVX2, so that a lane test never passes by running
+/// nothing.
+pub const REQUIRE_LANES: &str = "DEM_REQUIRE_LANES";
+
+/// Gives `tokens` back, after a note when it is zero, and panics then if [`REQUIRE_LANES`] is
+/// set: a lane test that ran no instruction set fails where lanes were required.
+pub fn require_lanes_if_asked(tokens: usize) -> usize {
+    if tokens == 0 {
+        let required = std::env::var_os(REQUIRE_LANES).is_some_and(|v| !v.is_empty() && v != "0");
+        assert!(
+            !required,
+            "{REQUIRE_LANES} is set but this CPU has no lane instruction set: the lane test ran nothing"
+        );
+        eprintln!("no lane instruction set here: the lane test ran nothing");
+    }
+    tokens
 }
 
 // The panics of the checks below are kept out of line: a message formatted in place takes
@@ -791,10 +811,25 @@ mod tests {
     /// Runs `check` with every token this CPU has; says so where it has none.
     macro_rules! for_each_token {
         ($check:ident) => {{
-            if crate::for_each_simd!($check) == 0 {
-                eprintln!("no lane instruction set here: the lane types are not used");
-            }
+            crate::for_each_simd!($check);
         }};
+    }
+
+    /// Runs `f`, which must panic with a message that contains `expected`.
+    fn panics_with(expected: &str, f: impl FnOnce()) {
+        // The closures own copies of plain values and tokens: nothing is left half-changed.
+        let message = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)) {
+            Ok(()) => panic!("no panic; expected one saying {expected:?}"),
+            Err(e) => e
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default(),
+        };
+        assert!(
+            message.contains(expected),
+            "panicked with {message:?}, expected {expected:?}"
+        );
     }
 
     fn operations_equal_the_scalar_ones<T: Simd>(t: T) {
@@ -918,26 +953,26 @@ mod tests {
     }
 
     fn refuses_indices_outside<T: Simd>(t: T) {
-        let _ = t.indices([0, 1, 2, 3, 4, 0, 0, 0], 4);
+        panics_with("outside a column of 4", || {
+            let _ = t.indices([0, 1, 2, 3, 4, 0, 0, 0], 4);
+        });
     }
 
     #[test]
-    #[should_panic(expected = "outside a column of 4")]
     fn indices_beyond_the_column_are_refused() {
         for_each_token!(refuses_indices_outside);
-        panic!("outside a column of 4 (no lane instruction set here; the check is the same)");
     }
 
     fn refuses_pairs_outside<T: Simd>(t: T) {
         let pairs: [(u32, u32); LANES] = std::array::from_fn(|l| (l as u32, if l == 5 { 9 } else { 0 }));
-        let _ = t.pair_indices(&pairs, 9);
+        panics_with("outside a column of 9", || {
+            let _ = t.pair_indices(&pairs, 9);
+        });
     }
 
     #[test]
-    #[should_panic(expected = "outside a column of 9")]
     fn pair_indices_beyond_the_column_are_refused() {
         for_each_token!(refuses_pairs_outside);
-        panic!("outside a column of 9 (no lane instruction set here)");
     }
 
     /// Every mask of eight flags keeps its lanes through the logic and into a selection.
@@ -991,13 +1026,13 @@ mod tests {
 
     fn gathers_only_from_checked_columns<T: Simd>(t: T) {
         let at = t.indices([0, 1, 2, 0, 1, 2, 0, 1], 5);
-        let _ = V3s::gather(&[DVec3::ONE; 3], at);
+        panics_with("a gather from 3 rows with indices below 5", || {
+            let _ = V3s::gather(&[DVec3::ONE; 3], at);
+        });
     }
 
     #[test]
-    #[should_panic(expected = "a gather from 3 rows with indices below 5")]
     fn indices_gather_only_from_columns_as_long_as_checked() {
         for_each_token!(gathers_only_from_checked_columns);
-        panic!("a gather from 3 rows with indices below 5 (no lane instruction set here)");
     }
 }

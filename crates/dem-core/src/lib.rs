@@ -71,6 +71,7 @@
 pub mod analytic;
 #[cfg(feature = "parallel")]
 mod awake;
+mod busy_wait;
 mod dim;
 pub mod energy;
 mod error;
@@ -81,13 +82,13 @@ pub mod lanes;
 mod particles;
 pub mod periodic;
 mod renumber;
-mod spin;
 mod spring;
 mod stage;
 mod timestep;
 pub mod verify;
 mod world;
 
+pub use busy_wait::BusyWait;
 pub use dim::{AngularLanes, Dim, MaybeSerde, Vector, VectorLanes, D2, D3};
 pub use energy::EnergyReport;
 pub use error::{finite, finite_vector, non_negative, positive, InputError, StepError};
@@ -96,7 +97,6 @@ pub use integrator::Integrator;
 pub use particles::{Fixity, ParticleDesc, Particles};
 pub use periodic::{Period, Periodic};
 pub use renumber::Renumbering;
-pub use spin::Spin;
 pub use spring::{AnchorSpring, AnchorSprings};
 pub use stage::{ForceBuffers, ForceStage, StageContext, StageEnergy};
 pub use timestep::{critical_time_step, TimeStep, DEFAULT_SAFETY};

@@ -52,8 +52,16 @@ pub struct WorldConfig<D: Dim> {
     /// (default true). Results are the same bits either way, so this is a choice of how to
     /// run, as the thread count is, and restart files do not keep it; off is for checking
     /// the sameness.
-    #[cfg_attr(feature = "serde", serde(skip, default = "lanes_by_default"))]
+    #[cfg_attr(feature = "serde", serde(skip, default = "on_by_default"))]
     pub vector_lanes: bool,
+    /// Keep the thread pool's other threads spinning through a step whose regions run in
+    /// parallel (default true, feature `parallel`): waking a sleeping thread costs 20-100 us a
+    /// region on the machines measured, more than most regions save. A program that shares
+    /// its rayon pool with other work, or runs on a machine where idle cores matter, turns it
+    /// off: the threads then sleep between regions, the results are the same bits, and each
+    /// region pays the wake-up. A choice of how to run: restart files do not keep it.
+    #[cfg_attr(feature = "serde", serde(skip, default = "on_by_default"))]
+    pub keep_threads_awake: bool,
     /// Renumber the particles into cell order every this many steps (0: never, the default),
     /// as LAMMPS's `atom_modify sort` does, so that neighbours stay near in memory as the
     /// particles flow (see [`crate::Renumbering`]). Indices then change; a particle keeps its
@@ -63,9 +71,10 @@ pub struct WorldConfig<D: Dim> {
     pub sort_every: u64,
 }
 
-/// [`WorldConfig::vector_lanes`]'s default, for a configuration read from a restart file.
+/// The default of [`WorldConfig::vector_lanes`] and [`WorldConfig::keep_threads_awake`], for a
+/// configuration read from a restart file.
 #[cfg(feature = "serde")]
-fn lanes_by_default() -> bool {
+fn on_by_default() -> bool {
     true
 }
 
@@ -84,6 +93,7 @@ impl<D: Dim> Default for WorldConfig<D> {
             energy_tolerance: 1.0,
             max_initial_overlap: 0.01,
             vector_lanes: true,
+            keep_threads_awake: true,
             sort_every: 0,
         }
     }
@@ -783,7 +793,9 @@ impl<D: Dim> World<D> {
             return Err(StepError::Poisoned { step });
         }
         #[cfg(feature = "parallel")]
-        let _awake = crate::awake::Awake::start(crate::integrator::runs_in_parallel(self.particles.len()));
+        let _awake = crate::awake::Awake::start(
+            self.config.keep_threads_awake && crate::integrator::runs_in_parallel(self.particles.len()),
+        );
         let every = self.config.sort_every;
         if every > 0 && self.step.is_multiple_of(every) {
             self.sort_particles(stages)?;

@@ -5,11 +5,11 @@
 /// ([`std::hint::spin_loop`]), and every 256th gives it to any other runnable thread
 /// (another program's, another pool's) and comes straight back.
 #[derive(Debug, Default)]
-pub struct Spin {
+pub struct BusyWait {
     rounds: u32,
 }
 
-impl Spin {
+impl BusyWait {
     /// Rounds between two yields of the core to the system.
     const YIELD_EVERY: u32 = 256;
 

@@ -4,18 +4,23 @@
 //! loading and running N, bit for bit.
 //!
 //! Layout: the 8-byte magic `DEMRST\0\0`, the format version (u32, little endian), the payload
-//! length (u64), its CRC-32 (u32), then the payload: the name of the saved type and the state,
-//! in postcard's encoding. A file of another version, a truncated or altered file, or one
-//! holding another type is refused with [`RestartError`] before anything is built; decoding
-//! allocates in proportion to the file, never more.
+//! length (u64), its CRC-32 (u32), then the payload: the saved type's declared name
+//! ([`FormatName`], e.g. `simulation<2d, contact<2d, linear>>`) and the state, in postcard's
+//! encoding. A file of another version, a truncated or altered file, or one holding another
+//! type is refused with [`RestartError`] before anything is built; decoding allocates in
+//! proportion to the file, never more.
+//!
+//! Version history: 2 named the type by the compiler's `type_name` (which changes with module
+//! paths); 3 by the declared [`FormatName`]. A file of another version is refused with
+//! [`RestartError::Version`], which says which.
 
-use dem_core::{Dim, ForceStage, Simulation};
+use dem_core::{Dim, ForceStage, FormatName, Simulation};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 use std::path::Path;
 
 /// Format version written, and the only one read.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 const MAGIC: &[u8; 8] = b"DEMRST\0\0";
 const HEADER: usize = 8 + 4 + 8 + 4;
 
@@ -26,7 +31,10 @@ pub enum RestartError {
     #[error("not a dem restart file (bad magic)")]
     NotARestartFile,
     /// Another format version.
-    #[error("restart format version {found}, this build reads version {expected}")]
+    #[error(
+        "restart file of format version {found}; this build reads version {expected} only: load it \
+         with the release that wrote it"
+    )]
     Version {
         /// Version in the file.
         found: u32,
@@ -66,9 +74,9 @@ pub enum RestartError {
 }
 
 /// Encodes any serializable state as a restart file.
-pub fn save<T: Serialize>(state: &T) -> Result<Vec<u8>, RestartError> {
+pub fn save<T: Serialize + FormatName>(state: &T) -> Result<Vec<u8>, RestartError> {
     let invalid = |e: postcard::Error| RestartError::Invalid(e.to_string());
-    let mut body = postcard::to_allocvec(std::any::type_name::<T>()).map_err(invalid)?;
+    let mut body = postcard::to_allocvec(&T::format_name()).map_err(invalid)?;
     body.extend_from_slice(&postcard::to_allocvec(state).map_err(invalid)?);
     let mut out = Vec::with_capacity(HEADER + body.len());
     out.extend_from_slice(MAGIC);
@@ -80,7 +88,7 @@ pub fn save<T: Serialize>(state: &T) -> Result<Vec<u8>, RestartError> {
 }
 
 /// Decodes a restart file made by [`save`] for the same type.
-pub fn load<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, RestartError> {
+pub fn load<T: DeserializeOwned + FormatName>(bytes: &[u8]) -> Result<T, RestartError> {
     if bytes.len() < 8 || &bytes[..8] != MAGIC {
         return Err(RestartError::NotARestartFile);
     }
@@ -112,18 +120,18 @@ pub fn load<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, RestartError> {
     }
     let invalid = |e: postcard::Error| RestartError::Invalid(e.to_string());
     let (kind, state): (String, &[u8]) = postcard::take_from_bytes(body).map_err(invalid)?;
-    let wanted = std::any::type_name::<T>();
+    let wanted = T::format_name();
     if kind != wanted {
         return Err(RestartError::WrongType {
             found: kind,
-            expected: wanted.to_string(),
+            expected: wanted,
         });
     }
     postcard::from_bytes(state).map_err(invalid)
 }
 
 /// Saves a simulation to `path`.
-pub fn save_simulation<D: Dim, S: ForceStage<D> + Serialize>(
+pub fn save_simulation<D: Dim, S: ForceStage<D> + Serialize + FormatName>(
     sim: &Simulation<D, S>,
     path: &Path,
 ) -> Result<(), RestartError> {
@@ -132,7 +140,7 @@ pub fn save_simulation<D: Dim, S: ForceStage<D> + Serialize>(
 }
 
 /// Loads a simulation from restart bytes and checks that its world is consistent.
-pub fn load_simulation<D: Dim, S: ForceStage<D> + DeserializeOwned>(
+pub fn load_simulation<D: Dim, S: ForceStage<D> + DeserializeOwned + FormatName>(
     bytes: &[u8],
 ) -> Result<Simulation<D, S>, RestartError> {
     let sim: Simulation<D, S> = load(bytes)?;
@@ -143,7 +151,7 @@ pub fn load_simulation<D: Dim, S: ForceStage<D> + DeserializeOwned>(
 }
 
 /// Loads a simulation from a file saved by [`save_simulation`].
-pub fn load_simulation_file<D: Dim, S: ForceStage<D> + DeserializeOwned>(
+pub fn load_simulation_file<D: Dim, S: ForceStage<D> + DeserializeOwned + FormatName>(
     path: &Path,
 ) -> Result<Simulation<D, S>, RestartError> {
     load_simulation(&std::fs::read(path)?)

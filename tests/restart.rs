@@ -124,11 +124,17 @@ fn bad_files_are_refused() {
         load::<Scene>(&b),
         Err(RestartError::Version { found, .. }) if found == FORMAT_VERSION + 1
     ));
-    // Another type: a 2D file read as 3D.
-    assert!(matches!(
-        load::<Simulation<D3, ContactStage<D3, LinearLaw>>>(&bytes),
-        Err(RestartError::WrongType { .. })
-    ));
+    // Another type: a 2D file read as 3D, named by the declared format names.
+    match load::<Simulation<D3, ContactStage<D3, LinearLaw>>>(&bytes) {
+        Err(RestartError::WrongType { found, expected }) => assert_eq!(
+            (found.as_str(), expected.as_str()),
+            (
+                "simulation<2d, contact<2d, linear>>",
+                "simulation<3d, contact<3d, linear>>"
+            )
+        ),
+        other => panic!("a 2D file read as 3D: {other:?}"),
+    }
     // A well-formed file whose state is inconsistent: re-encoded with a pair out of range.
     let inconsistent = {
         let mut s = sim.clone();
@@ -139,6 +145,27 @@ fn bad_files_are_refused() {
         load_simulation::<D2, ContactStage<D2, LinearLaw>>(&inconsistent),
         Err(RestartError::Invalid(_))
     ));
+}
+
+/// A file written by the previous format (version 2, which named the saved type by the
+/// compiler's `type_name`; `tests/data/restart_v2.bin`, two discs and a wall after ten steps)
+/// is refused with an error that names both versions.
+#[test]
+fn a_file_of_the_previous_format_is_refused_clearly() {
+    let bytes = include_bytes!("data/restart_v2.bin");
+    assert_eq!(&bytes[..8], b"DEMRST\0\0");
+    let err = load_simulation::<D2, ContactStage<D2, LinearLaw>>(bytes).unwrap_err();
+    assert!(
+        matches!(err, RestartError::Version { found: 2, expected } if expected == FORMAT_VERSION),
+        "{err:?}"
+    );
+    assert_eq!(
+        err.to_string(),
+        format!(
+            "restart file of format version 2; this build reads version {FORMAT_VERSION} only: load \
+             it with the release that wrote it"
+        )
+    );
 }
 
 proptest! {

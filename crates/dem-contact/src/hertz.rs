@@ -102,6 +102,12 @@ pub struct HertzMindlin {
     pub reference_overlap: f64,
 }
 
+impl dem_core::FormatName for HertzMindlin {
+    fn format_name() -> String {
+        "hertz-mindlin".into()
+    }
+}
+
 impl<D: Dim> ContactLaw<D> for HertzMindlin {
     type Params = HertzParams;
     type State = ShearForce<D::Vector>;

@@ -99,6 +99,12 @@ impl<V: Vector> ShearForce<V> {
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LinearLaw;
 
+impl dem_core::FormatName for LinearLaw {
+    fn format_name() -> String {
+        "linear".into()
+    }
+}
+
 impl<D: Dim> ContactLaw<D> for LinearLaw {
     type Params = LinearParams;
     type State = ShearForce<D::Vector>;

@@ -431,6 +431,12 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
     }
 }
 
+impl<D: WallDim, L: ContactLaw<D> + dem_core::FormatName> dem_core::FormatName for ContactStage<D, L> {
+    fn format_name() -> String {
+        format!("contact<{}, {}>", D::format_name(), L::format_name())
+    }
+}
+
 impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
     fn accumulate(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
         let p = ctx.particles;

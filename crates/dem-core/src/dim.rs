@@ -149,8 +149,10 @@ macro_rules! glam_vector {
 glam_vector!(DVec2, V2s, 2);
 glam_vector!(DVec3, V3s, 3);
 
-/// The spatial dimension of a scene.
-pub trait Dim: Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'static + MaybeSerde {
+/// The spatial dimension of a scene (saved as `2d` or `3d`, [`crate::FormatName`]).
+pub trait Dim:
+    Copy + Clone + Debug + Default + PartialEq + Send + Sync + 'static + MaybeSerde + crate::FormatName
+{
     /// Positions, velocities and forces.
     type Vector: Vector;
     /// Angular velocities and moments: the out-of-plane component in 2D, a vector in 3D.

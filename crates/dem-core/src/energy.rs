@@ -9,6 +9,56 @@
 //! dashpots the remaining closure error is O(dt^2) and is what [`EnergyReport::closure_error`]
 //! reports.
 
+/// How a stage's named energy term ([`EnergyTerm`]) enters the balance.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum EnergyKind {
+    /// Energy stored now (elastic energy of bonds or zones): part of the mechanical energy, as
+    /// the contacts' strain energy is.
+    Stored,
+    /// Energy lost so far (released by breaking bonds, plastic work in zones, drag): added to
+    /// the balance as friction is.
+    Dissipated,
+    /// Work done on the bodies so far by a source the stage represents (a fluid's pressure):
+    /// supplied energy, as the work of gravity is.
+    Work,
+}
+
+/// A named energy term of a stage, beside the four every stage has ([`crate::StageEnergy`]):
+/// the running total the stage keeps (J; 2D: per unit thickness). A stage lists its terms in
+/// [`crate::ForceStage::energy_terms`]; the ledger adds them to the balance by kind, so its
+/// closure error stays the check that nothing is lost.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct EnergyTerm {
+    /// The term's name, e.g. "bond breakage".
+    pub name: &'static str,
+    /// How it enters the balance.
+    pub kind: EnergyKind,
+    /// Its value now (J).
+    pub value: f64,
+}
+
+/// The stages' named terms summed by kind.
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub(crate) struct NamedSums {
+    pub stored: f64,
+    pub dissipated: f64,
+    pub work: f64,
+}
+
+impl NamedSums {
+    pub(crate) fn of(terms: &[EnergyTerm]) -> Self {
+        let mut s = Self::default();
+        for t in terms {
+            *match t.kind {
+                EnergyKind::Stored => &mut s.stored,
+                EnergyKind::Dissipated => &mut s.dissipated,
+                EnergyKind::Work => &mut s.work,
+            } += t.value;
+        }
+        s
+    }
+}
+
 /// One energy figure and the half-step bookkeeping behind it.
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -103,9 +153,17 @@ pub struct EnergyReport {
     /// Work done by boundaries (fixed and velocity-prescribed degrees of freedom, moving walls)
     /// so far.
     pub work_boundary: f64,
+    /// The stages' named terms of kind [`EnergyKind::Stored`], summed (the breakdown:
+    /// [`crate::Simulation::energy_terms`]).
+    pub named_stored: f64,
+    /// Their terms of kind [`EnergyKind::Dissipated`], summed.
+    pub named_dissipated: f64,
+    /// Their terms of kind [`EnergyKind::Work`], summed.
+    pub named_work: f64,
     /// Energy at the first evaluated step, the reference of the balance.
     pub initial: f64,
-    /// kinetic + strain + dissipated - work - initial: zero for an exact balance.
+    /// kinetic + stored + dissipated - work - initial (named terms included): zero for an
+    /// exact balance.
     pub closure_error: f64,
     /// The largest of |each term| seen, the scale against which the closure error is judged.
     pub scale: f64,
@@ -122,10 +180,11 @@ impl EnergyReport {
     }
     /// Energy that the work supplied: initial + work - dissipated.
     pub fn budget(&self) -> f64 {
-        self.initial + self.work_gravity + self.work_applied + self.work_boundary
+        self.initial + self.work_gravity + self.work_applied + self.work_boundary + self.named_work
             - self.friction
             - self.viscous
             - self.local_damping
+            - self.named_dissipated
     }
 }
 
@@ -158,7 +217,7 @@ impl EnergyLedger {
     }
 
     /// Books one step's sums and the stages' account; returns the new report.
-    pub(crate) fn book(&mut self, s: &StepSums, stage: crate::StageEnergy) -> EnergyReport {
+    pub(crate) fn book(&mut self, s: &StepSums, stage: crate::StageEnergy, named: NamedSums) -> EnergyReport {
         self.gravity.add(s.gravity.0, s.gravity.1);
         self.applied.add(s.applied.0, s.applied.1);
         self.damping.add(s.damping.0, s.damping.1);
@@ -173,12 +232,17 @@ impl EnergyLedger {
             work_gravity: self.gravity.value(),
             work_applied: self.applied.value(),
             work_boundary: self.boundary.value() + stage.boundary_work,
+            named_stored: named.stored,
+            named_dissipated: named.dissipated,
+            named_work: named.work,
             ..EnergyReport::default()
         };
-        let level = r.kinetic + r.strain + r.friction + r.viscous + r.local_damping
-            - r.work_gravity
-            - r.work_applied
-            - r.work_boundary;
+        let level =
+            r.kinetic + r.strain + r.named_stored + r.friction + r.viscous + r.local_damping + r.named_dissipated
+                - r.work_gravity
+                - r.work_applied
+                - r.work_boundary
+                - r.named_work;
         let initial = *self.initial.get_or_insert(level);
         r.initial = initial;
         r.closure_error = level - initial;
@@ -191,6 +255,9 @@ impl EnergyLedger {
             r.work_gravity,
             r.work_applied,
             r.work_boundary,
+            r.named_stored,
+            r.named_dissipated,
+            r.named_work,
             initial,
         ];
         for t in terms {
@@ -202,9 +269,11 @@ impl EnergyLedger {
             + self.applied.value_half_step()
             + self.boundary.value_half_step()
             + stage.boundary_work
+            + named.work
             + self.damping.value_half_step()
             - r.friction
-            - r.viscous;
+            - r.viscous
+            - named.dissipated;
         self.budget_high_water = self.budget_high_water.max(self.budget_half_step);
         self.report = r;
         r

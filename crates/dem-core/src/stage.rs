@@ -120,6 +120,14 @@ pub trait ForceStage<D: Dim> {
         StageEnergy::default()
     }
 
+    /// Adds to `out` the stage's named energy terms beyond [`StageEnergy`]'s four (energy
+    /// released by breaking bonds, plastic work, fluid work; see
+    /// [`crate::energy::EnergyTerm`]), each the running total the stage keeps. The ledger
+    /// books them by kind at every step when it is on.
+    fn energy_terms(&self, out: &mut Vec<crate::energy::EnergyTerm>) {
+        let _ = out;
+    }
+
     /// Sum over the stage's interactions of the force magnitude, counted once on each body it
     /// acts on (for the unbalanced-force ratio), or [`crate::InputError::NotRecorded`] when the
     /// stage is set not to keep its forces.
@@ -195,6 +203,11 @@ macro_rules! tuple_stage {
                 StageEnergy::default() $(+ $name.energy())+
             }
             #[allow(non_snake_case)]
+            fn energy_terms(&self, out: &mut Vec<crate::energy::EnergyTerm>) {
+                let ($($name,)+) = self;
+                $($name.energy_terms(out);)+
+            }
+            #[allow(non_snake_case)]
             fn force_magnitude_sum(&self) -> Result<f64, crate::InputError> {
                 let ($($name,)+) = self;
                 Ok(0.0 $(+ $name.force_magnitude_sum()?)+)
@@ -232,6 +245,9 @@ impl<D: Dim, S: ForceStage<D> + ?Sized> ForceStage<D> for Box<S> {
     }
     fn energy(&self) -> StageEnergy {
         (**self).energy()
+    }
+    fn energy_terms(&self, out: &mut Vec<crate::energy::EnergyTerm>) {
+        (**self).energy_terms(out)
     }
     fn force_magnitude_sum(&self) -> Result<f64, crate::InputError> {
         (**self).force_magnitude_sum()

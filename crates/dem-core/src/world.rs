@@ -2,7 +2,7 @@
 //! runs the calculation cycle.
 
 use crate::dim::{Dim, Vector};
-use crate::energy::{EnergyLedger, EnergyReport, StepSums};
+use crate::energy::{EnergyLedger, EnergyReport, EnergyTerm, NamedSums, StepSums};
 use crate::error::{finite, finite_vector, non_negative, positive, InputError, StepError};
 use crate::grid::CellGrid;
 use crate::integrator::{integrate, verlet_drift, Integrator, Pass, PassColumns, PassParams};
@@ -175,6 +175,9 @@ pub struct World<D: Dim> {
     stiffness_t: Vec<f64>,
     #[cfg_attr(feature = "serde", serde(skip))]
     stiffness_r: Vec<f64>,
+    /// The stages' named energy terms, gathered at each booking.
+    #[cfg_attr(feature = "serde", serde(skip))]
+    energy_terms: Vec<EnergyTerm>,
 }
 
 impl<D: Dim> World<D> {
@@ -200,6 +203,7 @@ impl<D: Dim> World<D> {
             moved: f64::INFINITY,
             stiffness_t: Vec::new(),
             stiffness_r: Vec::new(),
+            energy_terms: Vec::new(),
         })
     }
 
@@ -697,8 +701,10 @@ impl<D: Dim> World<D> {
             return Ok(());
         }
         let stage: StageEnergy = stages.energy();
-        let r = self.ledger.book(sums, stage);
-        let energy = r.kinetic_half_step + r.strain;
+        self.energy_terms.clear();
+        stages.energy_terms(&mut self.energy_terms);
+        let r = self.ledger.book(sums, stage, NamedSums::of(&self.energy_terms));
+        let energy = r.kinetic_half_step + r.strain + r.named_stored;
         let budget = self.ledger.budget_half_step;
         let scale = self
             .ledger
@@ -1000,5 +1006,13 @@ impl<D: Dim, S: ForceStage<D>> Simulation<D, S> {
     /// The unbalanced-force monitor ([`World::unbalanced_force_ratio`]).
     pub fn unbalanced_force_ratio(&self) -> Result<UnbalancedForce, InputError> {
         self.world.unbalanced_force_ratio(&self.stages)
+    }
+
+    /// The stages' named energy terms now ([`ForceStage::energy_terms`]), whose sums by kind
+    /// the energy report holds.
+    pub fn energy_terms(&self) -> Vec<EnergyTerm> {
+        let mut terms = Vec::new();
+        self.stages.energy_terms(&mut terms);
+        terms
     }
 }

@@ -53,7 +53,7 @@ pub mod prelude {
     };
     pub use dem_core::glam::{DVec2, DVec3};
     pub use dem_core::{
-        AnchorSpring, AnchorSprings, Dim, Fixity, ForceStage, InputError, Integrator, ParticleDesc, Periodic,
+        AnchorSpring, AnchorSprings, Body, Dim, Fixity, ForceStage, InputError, Integrator, ParticleDesc, Periodic,
         Simulation, StepError, TimeStep, Vector, World, WorldConfig, D2, D3,
     };
 }

@@ -111,21 +111,70 @@ fn impact_through_the_radius_in_one_step_is_stopped() {
         ..WorldConfig::default()
     };
     let mut sim = sim_with(config, vec![a, b], linear_stage::<D3>(1e6, 0.5));
+    // The two exchange indices: the error names them by id, which they keep.
+    let swap = dem::core::Renumbering::from_order(vec![1, 0]).unwrap();
+    sim.world.renumber(&swap, &mut sim.stages).unwrap();
+    assert_eq!((sim.world.particles().id(0), sim.world.particles().id(1)), (1, 0));
     let err = sim.run(10).unwrap_err();
     match err {
         StepError::ExcessiveOverlap {
+            particle,
+            other,
             overlap,
             radius,
             suggested_dt,
             ..
         } => {
+            assert_eq!(
+                (particle, other),
+                (1, Body::Particle(0)),
+                "the pair by ids, as (index 0, index 1)"
+            );
             assert!(overlap > 0.5 * radius);
             assert!(suggested_dt < 2e-6 && suggested_dt * 1000.0 < 0.1 * r, "{suggested_dt}");
         }
         other => panic!("expected ExcessiveOverlap, got {other:?}"),
     }
+    assert!(
+        format!("{err}").contains("the contact of particle 1 with particle 0"),
+        "{err}"
+    );
     assert!(format!("{err}").contains("use at most"));
     assert!(matches!(sim.step(), Err(StepError::Poisoned { .. })));
+}
+
+/// The same against a wall: the error says that the other body is a wall, and which.
+#[test]
+fn impact_through_the_radius_into_a_wall_names_the_wall() {
+    let r = 1e-3;
+    let a = ParticleDesc::<D3>::with_density(DVec3::new(0.0, 0.0, 1.2 * r), r, 2650.0)
+        .velocity(DVec3::new(0.0, 0.0, -1000.0));
+    let config = WorldConfig::<D3> {
+        time_step: TimeStep::FixedUnchecked(2e-6),
+        ..WorldConfig::default()
+    };
+    let mut stage = linear_stage::<D3>(1e6, 0.5);
+    stage
+        .add_wall(Wall3::plane(DVec3::new(0.0, 0.0, 9.0), -DVec3::Z).unwrap(), 0)
+        .unwrap();
+    stage.add_wall(Wall3::plane(DVec3::ZERO, DVec3::Z).unwrap(), 0).unwrap();
+    let mut sim = sim_with(config, vec![a], stage);
+    let err = sim.run(10).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            StepError::ExcessiveOverlap {
+                particle: 0,
+                other: Body::Wall(1),
+                ..
+            }
+        ),
+        "{err:?}"
+    );
+    assert!(
+        format!("{err}").contains("the contact of particle 0 with wall 1"),
+        "{err}"
+    );
 }
 
 fn hanging_ball(ts: TimeStep) -> Simulation<D2, AnchorSprings<D2>> {

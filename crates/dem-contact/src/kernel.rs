@@ -44,7 +44,7 @@ use crate::table::ContactTable;
 use dem_core::lanes::{Avx2, Avx512};
 use dem_core::lanes::{F64s, Isa, Lanes, Mask, Simd, LANES};
 use dem_core::{
-    AngularLanes, BusyWait, Dim, ForceBuffers, Particles, Periodic, StageEnergy, StepError, Vector, VectorLanes,
+    AngularLanes, Body, BusyWait, Dim, ForceBuffers, Particles, Periodic, StageEnergy, StepError, Vector, VectorLanes,
 };
 #[cfg(feature = "parallel")]
 use std::sync::atomic::AtomicUsize;
@@ -399,10 +399,11 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let smaller = r[i].min(r[j]);
         if overlap > self.settings.max_overlap_fraction * smaller {
             let approach = -rel.dot(normal);
+            let ids = (self.particles.id(i), Body::Particle(self.particles.id(j)));
             return Err(overlap_error(
                 self.settings,
                 self.step,
-                (i, j),
+                ids,
                 overlap,
                 smaller,
                 approach,
@@ -599,7 +600,8 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                         let approach = -input.relative_velocity.dot(input.normal);
                         let (overlap, smaller) = (input.overlap, g.smaller.to_array()[l]);
                         let (s, dt) = (self.settings, self.dt);
-                        return Err(overlap_error(s, self.step, (i, j), overlap, smaller, approach, dt));
+                        let ids = (self.particles.id(i), Body::Particle(self.particles.id(j)));
+                        return Err(overlap_error(s, self.step, ids, overlap, smaller, approach, dt));
                     }
                     c.state[k] = state[l];
                     c.touching[k] = true;
@@ -992,12 +994,12 @@ pub(crate) fn separate<S: Default, V: Vector>(state: &mut S, touching: &mut bool
     }
 }
 
-/// The error for an overlap beyond the allowed fraction of `radius`, with a time step that
-/// would have resolved the approach.
+/// The error for an overlap beyond the allowed fraction of `radius` between the particle of
+/// id `particle` and `other`, with a time step that would have resolved the approach.
 pub(crate) fn overlap_error(
     settings: &ContactSettings,
     step: u64,
-    (a, b): (usize, usize),
+    (particle, other): (usize, Body),
     overlap: f64,
     radius: f64,
     approach: f64,
@@ -1011,8 +1013,8 @@ pub(crate) fn overlap_error(
     };
     StepError::ExcessiveOverlap {
         step,
-        a,
-        b,
+        particle,
+        other,
         overlap,
         radius,
         max_fraction: frac,

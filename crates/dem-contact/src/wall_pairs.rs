@@ -73,7 +73,7 @@ impl<D: WallDim, L: ContactLaw<D>> WallPass<'_, D, L> {
             }
             if overlap > frac * r[i] {
                 let approach = -rel.dot(normal);
-                let pair = (i, wi as usize);
+                let pair = (ctx.particles.id(i), dem_core::Body::Wall(wi as usize));
                 return Err(overlap_error(
                     self.settings,
                     ctx.step,

@@ -1,9 +1,33 @@
 //! Typed errors. Input errors are raised before anything is changed; step errors stop a run.
+//!
+//! Particles are named by id ([`crate::Particles::id`]), which stays with a particle when
+//! the particles are sorted, not by their index of the moment. Both enums are
+//! `#[non_exhaustive]`, and each has a variant through which a stage written elsewhere (a bond
+//! table, a zone set, a flow network) reports a failure of its own interactions.
 
 use thiserror::Error;
 
+/// A body an error names: a particle by id, or a wall by its index in its stage.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum Body {
+    /// A particle, by id.
+    Particle(usize),
+    /// A wall, by index.
+    Wall(usize),
+}
+
+impl std::fmt::Display for Body {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Body::Particle(id) => write!(f, "particle {id}"),
+            Body::Wall(index) => write!(f, "wall {index}"),
+        }
+    }
+}
+
 /// A value rejected by a constructor or setter. The object it was meant for is unchanged.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum InputError {
     /// A number that must be finite is NaN or infinite.
     #[error("{what} must be finite, got {value}")]
@@ -45,9 +69,9 @@ pub enum InputError {
          smaller radius {radius}); move it or raise the allowed overlap fraction"
     )]
     Overlapping {
-        /// Index the new particle would have had.
+        /// The id the new particle would have had.
         new: usize,
-        /// The particle it overlaps.
+        /// The id of the particle it overlaps.
         existing: usize,
         /// Overlap ri + rj - |xi - xj|.
         overlap: f64,
@@ -106,6 +130,17 @@ pub enum InputError {
          or implement ForceStage::renumber for the stage"
     )]
     CannotRenumber,
+    /// An interaction or item of a stage refused (a bond between a particle and itself, a zone
+    /// of negative area, a domain without walls): raised by the stage that owns it.
+    #[error("{stage}: {item}: {problem}")]
+    Stage {
+        /// The stage, e.g. "parallel bonds".
+        stage: &'static str,
+        /// The item, e.g. "bond 12 (particles 4 and 9)".
+        item: String,
+        /// What is wrong and what to change.
+        problem: String,
+    },
     /// A fixed time step above the stability estimate, refused.
     #[error(
         "time step {dt} s exceeds the critical estimate {estimate} s (safety factor included); \
@@ -121,6 +156,7 @@ pub enum InputError {
 
 /// Why a run stopped. The world keeps the state of the step at which the problem was found.
 #[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
 pub enum StepError {
     /// A position, velocity, force or orientation became NaN or infinite.
     #[error(
@@ -130,7 +166,7 @@ pub enum StepError {
     NonFinite {
         /// Step at which it was found.
         step: u64,
-        /// The particle.
+        /// The particle's id.
         particle: usize,
         /// "force", "velocity", "position", "angular velocity" or "orientation".
         quantity: &'static str,
@@ -176,17 +212,17 @@ pub enum StepError {
     /// A contact overlap beyond the allowed fraction of the smaller radius: the particles passed
     /// into each other within a step.
     #[error(
-        "step {step}: contact {a}-{b} overlaps by {overlap} m, more than {max_fraction} of the \
-         smaller radius {radius} m; the impact is too fast for the time step: use at most \
-         {suggested_dt} s"
+        "step {step}: the contact of particle {particle} with {other} overlaps by {overlap} m, \
+         more than {max_fraction} of the smaller radius {radius} m; the impact is too fast for \
+         the time step: use at most {suggested_dt} s"
     )]
     ExcessiveOverlap {
         /// Step at which it was found.
         step: u64,
-        /// First body (a particle index).
-        a: usize,
-        /// Second body: a particle index, or the wall index for a particle-wall contact.
-        b: usize,
+        /// The particle's id (the first particle of a particle pair).
+        particle: usize,
+        /// The other body: a particle (by id) or a wall.
+        other: Body,
         /// The overlap.
         overlap: f64,
         /// The smaller radius.
@@ -205,6 +241,22 @@ pub enum StepError {
         steps: u64,
         /// The last value measured.
         last: f64,
+    },
+    /// A stage's own interaction failed in a way that stops the run (a bond stretched beyond
+    /// what its law can follow, a zone turned inside out, a fluid domain of negative volume).
+    #[error("step {step}: {stage}: {item}: {problem}; {fix}")]
+    Stage {
+        /// Step at which it was found.
+        step: u64,
+        /// The stage, e.g. "zones".
+        stage: &'static str,
+        /// The interaction, with the bodies it joins named by id, e.g. "zone 40 (gridpoints
+        /// 3, 8, 9)".
+        item: String,
+        /// What went wrong.
+        problem: String,
+        /// What to change.
+        fix: String,
     },
     /// A run was asked to continue after an earlier stability error.
     #[error("the world was left unstable by an earlier error at step {step}; rebuild or reload it")]

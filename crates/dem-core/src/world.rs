@@ -303,8 +303,8 @@ impl<D: Dim> World<D> {
             let r = p.radius[i].min(p.radius[j]);
             if overlap > frac * r {
                 return Err(InputError::Overlapping {
-                    new: i,
-                    existing: j,
+                    new: p.id(i),
+                    existing: p.id(j),
                     overlap,
                     radius: r,
                     max_fraction: frac,
@@ -534,6 +534,7 @@ impl<D: Dim> World<D> {
 
     fn poison_on<T>(&mut self, r: Result<T, StepError>, estimate: Option<f64>) -> Result<T, StepError> {
         match r {
+            // The integrator names the particle by index; the error names it by id.
             Err(StepError::NonFinite {
                 step,
                 particle,
@@ -543,12 +544,14 @@ impl<D: Dim> World<D> {
                 self.poisoned = Some(step);
                 Err(StepError::NonFinite {
                     step,
-                    particle,
+                    particle: self.particles.id(particle),
                     quantity,
                     suggested_dt: estimate.unwrap_or(0.1 * self.dt),
                 })
             }
-            Err(e @ (StepError::EnergyGrowth { .. } | StepError::ExcessiveOverlap { .. })) => {
+            Err(
+                e @ (StepError::EnergyGrowth { .. } | StepError::ExcessiveOverlap { .. } | StepError::Stage { .. }),
+            ) => {
                 self.poisoned = Some(self.step);
                 Err(e)
             }

@@ -3,7 +3,7 @@
 //! and from a centre to the contact point on a wall, with a thickness proportional to the
 //! force.
 
-use dem_contact::{ContactLaw, ContactStage, Wall2};
+use dem_contact::{ContactLaw, ContactStage, PairFilter, Wall2};
 use dem_core::{Particles, Vector, D2};
 use plotters::prelude::*;
 use std::path::Path;
@@ -21,10 +21,10 @@ pub struct PlotError {
 /// Draws particles (outlines), line and segment walls and the contact-force network of a 2D
 /// scene into a `size` x `size` PNG covering `[lo, hi]` (m). The thickest line, `max_width`
 /// pixels, is the largest force.
-pub fn force_network_png<L: ContactLaw<D2>>(
+pub fn force_network_png<L: ContactLaw<D2>, F: PairFilter<D2>>(
     path: &Path,
     particles: &Particles<D2>,
-    stage: &ContactStage<D2, L>,
+    stage: &ContactStage<D2, L, F>,
     (lo, hi): (dem_core::glam::DVec2, dem_core::glam::DVec2),
     size: u32,
     max_width: f64,

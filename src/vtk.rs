@@ -3,7 +3,7 @@
 //! as lines with the force on each; walls as lines (2D) or triangles (3D), in their current
 //! pose. 2D data are written in the z = 0 plane.
 
-use dem_contact::{ContactLaw, ContactStage, WallDim};
+use dem_contact::{ContactLaw, ContactStage, PairFilter, WallDim};
 use dem_core::glam::DVec3;
 use dem_core::{Dim, Vector, World};
 use std::path::Path;
@@ -109,10 +109,10 @@ pub fn write_particles<D: Dim>(path: &Path, world: &World<D>) -> Result<(), VtkE
 /// centre to the contact point on a wall, with `force` (the vector on the second body) and
 /// `normal_force` (its magnitude) on each line. A pair across a periodic boundary is drawn from
 /// the first centre to the image of the second.
-pub fn write_contacts<D: WallDim, L: ContactLaw<D>>(
+pub fn write_contacts<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>>(
     path: &Path,
     world: &World<D>,
-    stage: &ContactStage<D, L>,
+    stage: &ContactStage<D, L, F>,
 ) -> Result<(), VtkError> {
     let unrecorded = |e: dem_core::InputError| VtkError::at(path, e.to_string());
     let (pairs, walls) = (
@@ -155,9 +155,9 @@ pub fn write_contacts<D: WallDim, L: ContactLaw<D>>(
 
 /// The walls in their current pose, infinite ones cut to a patch of half-width `extent`, with
 /// `wall` (the index) on each cell.
-pub fn write_walls<D: WallDim, L: ContactLaw<D>>(
+pub fn write_walls<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>>(
     path: &Path,
-    stage: &ContactStage<D, L>,
+    stage: &ContactStage<D, L, F>,
     extent: f64,
 ) -> Result<(), VtkError> {
     let mut points = Vec::new();

@@ -33,6 +33,7 @@ impl<T> MaybeSerde for T {}
 pub mod analytic;
 pub mod boundary;
 mod dashpot;
+pub mod filter;
 mod hertz;
 mod kernel;
 pub mod lab;
@@ -49,6 +50,7 @@ mod wall_pairs;
 
 pub use boundary::{Boundary, Servo};
 pub use dashpot::Dashpot;
+pub use filter::{AllPairs, PairFilter};
 pub use hertz::{ElasticMaterial, HertzMindlin, HertzParams};
 pub use law::{
     update_shear_force, update_shear_force_lanes, ContactInput, ContactLanes, ContactLaw, ContactOutput, OutputLanes,

@@ -19,6 +19,7 @@
 //! Forces are those of the last force evaluation; geometry is taken from the current positions
 //! (one step later with the leapfrog, a difference of order v dt).
 
+use crate::filter::PairFilter;
 use crate::law::ContactLaw;
 use crate::stage::ContactStage;
 use crate::wall::WallDim;
@@ -68,8 +69,8 @@ fn outer<D: Dim>(f: D::Vector, l: D::Vector) -> DMat3 {
 /// Average stress tensor over `region` (Pa, tension positive), from the particles whose centres
 /// lie in it; needs the contact forces recorded
 /// ([`crate::ContactSettings::record_forces`]).
-pub fn average_stress<D: WallDim, L: ContactLaw<D>>(
-    stage: &ContactStage<D, L>,
+pub fn average_stress<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>>(
+    stage: &ContactStage<D, L, F>,
     particles: &Particles<D>,
     region: &Region<D>,
 ) -> Result<DMat3, InputError> {
@@ -142,7 +143,10 @@ pub fn porosity<D: Dim>(particles: &Particles<D>, region: &Region<D>) -> f64 {
 
 /// The largest overlap among the contacts in touch at the last force evaluation, particle
 /// pairs and walls, at the current positions (m; 0 without contacts).
-pub fn max_overlap<D: WallDim, L: ContactLaw<D>>(stage: &ContactStage<D, L>, particles: &Particles<D>) -> f64 {
+pub fn max_overlap<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>>(
+    stage: &ContactStage<D, L, F>,
+    particles: &Particles<D>,
+) -> f64 {
     let r = particles.radius();
     let pairs = stage.particle_contacts().contacts().map(|((i, j), _)| {
         let (i, j) = (i as usize, j as usize);
@@ -157,7 +161,10 @@ pub fn max_overlap<D: WallDim, L: ContactLaw<D>>(stage: &ContactStage<D, L>, par
 }
 
 /// Contacts per particle, walls included: (2 N_pp + N_pw) / N (0 without particles).
-pub fn coordination_number<D: WallDim, L: ContactLaw<D>>(stage: &ContactStage<D, L>, particles: &Particles<D>) -> f64 {
+pub fn coordination_number<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>>(
+    stage: &ContactStage<D, L, F>,
+    particles: &Particles<D>,
+) -> f64 {
     if particles.is_empty() {
         return 0.0;
     }
@@ -167,7 +174,10 @@ pub fn coordination_number<D: WallDim, L: ContactLaw<D>>(stage: &ContactStage<D,
 }
 
 /// Fabric tensor of the particle-particle contact normals (zero without contacts).
-pub fn fabric_tensor<D: WallDim, L: ContactLaw<D>>(stage: &ContactStage<D, L>, particles: &Particles<D>) -> DMat3 {
+pub fn fabric_tensor<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>>(
+    stage: &ContactStage<D, L, F>,
+    particles: &Particles<D>,
+) -> DMat3 {
     let mut sum = DMat3::ZERO;
     let mut n_c = 0usize;
     for ((i, j), _) in stage.particle_contacts().contacts() {

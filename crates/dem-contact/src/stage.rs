@@ -9,6 +9,7 @@
 //! law with their state; a pair that separates loses its state.
 
 use crate::boundary::{Boundary, Servo};
+use crate::filter::{AllPairs, PairFilter};
 use crate::kernel::{Deferred, PairKernel};
 use crate::law::ContactLaw;
 use crate::pairs::PairTable;
@@ -151,11 +152,13 @@ fn particle_pairs<D: dem_core::Dim, L: ContactLaw<D>, R: Send>(
     }
 }
 
-/// Particle-particle and particle-wall contacts under one law.
+/// Particle-particle and particle-wall contacts under one law, on the pairs that the filter
+/// `F` leaves to it (by default all of them, [`AllPairs`]; see [`crate::filter`]).
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(bound = ""))]
-pub struct ContactStage<D: WallDim, L: ContactLaw<D>> {
+pub struct ContactStage<D: WallDim, L: ContactLaw<D>, F: PairFilter<D> = AllPairs> {
     law: L,
+    filter: F,
     params: PairTable<L::Params>,
     walls: Vec<Boundary<D>>,
     /// Each wall's pivot and orientation at the last rebuild, and the largest distance from its
@@ -180,13 +183,14 @@ pub struct ContactStage<D: WallDim, L: ContactLaw<D>> {
     wall_terms: Vec<Option<WallTerm<D>>>,
 }
 
-impl<D: WallDim, L: ContactLaw<D> + Clone> Clone for ContactStage<D, L>
+impl<D: WallDim, L: ContactLaw<D> + Clone, F: PairFilter<D> + Clone> Clone for ContactStage<D, L, F>
 where
     L::State: Clone,
 {
     fn clone(&self) -> Self {
         Self {
             law: self.law.clone(),
+            filter: self.filter.clone(),
             params: self.params.clone(),
             walls: self.walls.clone(),
             wall_reference: self.wall_reference.clone(),
@@ -204,7 +208,7 @@ where
     }
 }
 
-impl<D: WallDim, L: ContactLaw<D>> std::fmt::Debug for ContactStage<D, L> {
+impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> std::fmt::Debug for ContactStage<D, L, F> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("ContactStage")
             .field("walls", &self.walls.len())
@@ -215,10 +219,19 @@ impl<D: WallDim, L: ContactLaw<D>> std::fmt::Debug for ContactStage<D, L> {
 }
 
 impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
-    /// A stage with `law` and the parameters of every material pair.
+    /// A stage with `law` and the parameters of every material pair, on every pair.
     pub fn new(law: L, params: PairTable<L::Params>) -> Self {
+        Self::with_filter(law, params, AllPairs)
+    }
+}
+
+impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ContactStage<D, L, F> {
+    /// A stage with `law` and the parameters of every material pair, on the pairs `filter`
+    /// leaves to it.
+    pub fn with_filter(law: L, params: PairTable<L::Params>, filter: F) -> Self {
         Self {
             law,
+            filter,
             params,
             walls: Vec::new(),
             wall_reference: Vec::new(),
@@ -349,6 +362,18 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
     pub fn law(&self) -> &L {
         &self.law
     }
+    /// The pair filter.
+    pub fn filter(&self) -> &F {
+        &self.filter
+    }
+    /// The pair filter, to change what it claims: the next evaluation builds the neighbour
+    /// list anew, asking it again (claimed pairs lose their contact state). A released pair
+    /// that overlaps stores energy no work supplied: rebase the ledger
+    /// ([`dem_core::World::rebase_energy`]) or the growth guard may stop the run.
+    pub fn filter_mut(&mut self) -> &mut F {
+        self.list.reference.clear();
+        &mut self.filter
+    }
     /// The parameter table.
     pub fn params(&self) -> &PairTable<L::Params> {
         &self.params
@@ -379,6 +404,9 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
         }
         let mut scratch = std::mem::take(&mut self.list.scratch);
         self.list.grid.pairs_within(x, p.radius(), skin, &mut scratch);
+        if F::ACTIVE {
+            scratch.retain(|&(i, j)| !self.filter.claims(p, i as usize, j as usize));
+        }
         self.particle_contacts.replace_pairs(&scratch);
         scratch.clear();
         self.wall_reference.clear();
@@ -386,7 +414,7 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
             let mut reach: f64 = 0.0;
             for (i, (&xi, &ri)) in x.iter().zip(p.radius()).enumerate() {
                 if let Some((d, _, _)) = wall.nearest(xi) {
-                    if d <= ri + skin {
+                    if d <= ri + skin && !(F::ACTIVE && self.filter.claims_wall(p, w, i)) {
                         scratch.push((w as u32, i as u32));
                     }
                 }
@@ -405,20 +433,21 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
     }
 
     /// Contacts found by testing every pair and every wall against every particle: the
-    /// reference for the neighbour list (touching pairs `(i, j)` and `(wall, i)`).
+    /// reference for the neighbour list (touching pairs `(i, j)` and `(wall, i)` that the
+    /// filter leaves to the stage).
     pub fn brute_force_contacts(&self, p: &Particles<D>) -> TouchingPairs {
         let mut pp = Vec::new();
         dem_core::grid::pairs_within_brute_force(p.position(), p.radius(), 0.0, p.periodic(), &mut pp);
         pp.retain(|&(i, j)| {
             let (i, j) = (i as usize, j as usize);
             let r = p.radius()[i] + p.radius()[j];
-            p.separation(i, j).norm_squared() < r * r
+            p.separation(i, j).norm_squared() < r * r && !self.filter.claims(p, i, j)
         });
         let mut pw = Vec::new();
         for (w, wall) in self.walls.iter().enumerate() {
             for i in 0..p.len() {
                 if let Some((d, _, _)) = wall.nearest(p.position()[i]) {
-                    if d < p.radius()[i] {
+                    if d < p.radius()[i] && !self.filter.claims_wall(p, w, i) {
                         pw.push((w as u32, i as u32));
                     }
                 }
@@ -431,13 +460,22 @@ impl<D: WallDim, L: ContactLaw<D>> ContactStage<D, L> {
     }
 }
 
-impl<D: WallDim, L: ContactLaw<D> + dem_core::FormatName> dem_core::FormatName for ContactStage<D, L> {
+/// `contact<2d, linear>`, and `contact<2d, linear, name>` with a filter other than
+/// [`AllPairs`].
+impl<D: WallDim, L: ContactLaw<D> + dem_core::FormatName, F: PairFilter<D> + dem_core::FormatName> dem_core::FormatName
+    for ContactStage<D, L, F>
+{
     fn format_name() -> String {
-        format!("contact<{}, {}>", D::format_name(), L::format_name())
+        let (d, l) = (D::format_name(), L::format_name());
+        if F::ACTIVE {
+            format!("contact<{d}, {l}, {}>", F::format_name())
+        } else {
+            format!("contact<{d}, {l}>")
+        }
     }
 }
 
-impl<D: WallDim, L: ContactLaw<D>> ForceStage<D> for ContactStage<D, L> {
+impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactStage<D, L, F> {
     fn accumulate(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
         let p = ctx.particles;
         // The walls were moved to this time at the end of the last evaluation; an evaluation at

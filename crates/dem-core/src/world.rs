@@ -520,6 +520,14 @@ impl<D: Dim> World<D> {
         Ok(())
     }
 
+    /// Restarts the energy balance at the next step, as edits of the particles do: for a
+    /// change the ledger cannot see as work (a stage's parameters changed, a claimed pair
+    /// released to the contacts, a spring stiffened), which would otherwise count as energy
+    /// growth and stop the run. The running totals of work and dissipation continue.
+    pub fn rebase_energy(&mut self) {
+        self.ledger.rebase();
+    }
+
     /// Sorts the particles into cell order every `every` steps from now on (0: never; see
     /// [`WorldConfig::sort_every`]).
     pub fn set_sort_every(&mut self, every: u64) {

@@ -21,9 +21,10 @@
 
 use dem::bench::peak_memory_bytes;
 use dem::contact::measure::max_overlap;
-use dem::core::verify::{flag_value, has_flag, out_dir_from_args, parsed_flag, Verdict};
+use dem::core::verify::Verdict;
 use dem::prelude::*;
 use dem::scenes::{lattice_pack, shuffle, PackCensus};
+use dem_cli::{flag_value, has_flag, out_dir_from_args, parsed_flag, Finish};
 use std::time::Instant;
 
 /// The spec's sizes: particle counts per axis and steps.

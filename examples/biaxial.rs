@@ -12,8 +12,9 @@
 
 use dem::contact::lab::{Biaxial, BiaxialSpec, BiaxialState};
 use dem::contact::packing::UniformRadii;
-use dem::core::verify::{out_dir_from_args, Verdict};
+use dem::core::verify::Verdict;
 use dem::core::History;
+use dem_cli::{out_dir_from_args, Finish};
 use std::time::Instant;
 
 fn main() {

@@ -11,8 +11,9 @@
 //! `cargo run --release --example colliding_balls -- [--out DIR]`
 
 use dem::contact::analytic::{linear_dashpot_duration, linear_dashpot_restitution};
-use dem::core::verify::{out_dir_from_args, relative_error, ConvergenceTable, ImpactRecorder, Verdict};
+use dem::core::verify::{relative_error, ConvergenceTable, ImpactRecorder, Verdict};
 use dem::prelude::*;
+use dem_cli::{out_dir_from_args, Finish};
 use std::time::Instant;
 
 const MASS: f64 = 1.0;

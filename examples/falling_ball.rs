@@ -9,9 +9,10 @@
 //! `cargo run --release --example falling_ball -- [--out DIR]`
 
 use dem::core::analytic::locally_damped_from_rest;
-use dem::core::verify::{out_dir_from_args, ConvergenceTable, Verdict};
+use dem::core::verify::{ConvergenceTable, Verdict};
 use dem::prelude::*;
 use dem::scenes::ball_on_spring;
+use dem_cli::{out_dir_from_args, Finish};
 use std::time::Instant;
 
 const MASS: f64 = 1.0;

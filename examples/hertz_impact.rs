@@ -8,8 +8,9 @@
 //! `cargo run --release --example hertz_impact -- [--out DIR]`
 
 use dem::contact::analytic::hertz_impact;
-use dem::core::verify::{out_dir_from_args, relative_error, ConvergenceTable, ImpactRecorder, Verdict};
+use dem::core::verify::{relative_error, ConvergenceTable, ImpactRecorder, Verdict};
 use dem::prelude::*;
+use dem_cli::{out_dir_from_args, Finish};
 use std::time::Instant;
 
 const YOUNG: f64 = 70e9;

@@ -22,8 +22,9 @@
 use dem::contact::analytic::beverloo_fit;
 use dem::contact::lab::{Silo, SiloSpec};
 use dem::contact::packing::UniformRadii;
-use dem::core::verify::{linear_fit, out_dir_from_args, parsed_flag, Verdict};
+use dem::core::verify::{linear_fit, Verdict};
 use dem::core::History;
+use dem_cli::{out_dir_from_args, parsed_flag, Finish};
 use std::path::Path;
 use std::time::Instant;
 

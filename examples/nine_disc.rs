@@ -19,9 +19,10 @@
 
 use dem::contact::analytic::series_chain_force;
 use dem::contact::measure::{average_stress, Region};
-use dem::core::verify::{out_dir_from_args, ConvergenceTable, Verdict};
+use dem::core::verify::{ConvergenceTable, Verdict};
 use dem::prelude::*;
 use dem::scenes::{nine_disc, NINE_DISC_WALLS};
+use dem_cli::{out_dir_from_args, Finish};
 use std::time::Instant;
 
 type Scene = dem::Simulation<D2, ContactStage<D2, LinearLaw>>;

@@ -4,15 +4,15 @@ scenes, alternately, on this machine, and prints particle-steps per second (medi
 repeats), the ratio ours / LAMMPS, peak memory per particle, and each code's speed on several
 threads (ranks) over its speed on one, paired within each repeat.
 
-LAMMPS is the Debian build (`apt-get install lammps`), run as shared/peers/README.md says:
+LAMMPS is the Debian build (`apt-get install lammps`, 29 Sep 2021, with the GRANULAR package):
 one rank with OMP_NUM_THREADS=1, two ranks through mpirun. Its throughput is N x steps over
 its "Loop time" (the timed loop only), ours is the same over our timed loop.
 
     scripts/compare_lammps.py [--scenes 3d:100k,2d:100k] [--threads 1,2] [--repeats 3]
                               [--rebuild] [--inputs DIR] [--markdown]
 
---inputs is the folder with in.pack3d / in.pack2d (default: shared/peers beside the
-repository). --rebuild rebuilds the neighbour list every step in both codes (LAMMPS
+--inputs is the folder with pack3d.in / pack2d.in (default: benches/lammps, our inputs of
+the same scene). --rebuild rebuilds the neighbour list every step in both codes (LAMMPS
 `-var chk no`). Scenes are DIM:SIZE with SIZE one of 10k, 100k, 1m.
 """
 
@@ -62,7 +62,7 @@ def ours(binary, dim, size, threads, rebuild):
 def lammps(lmp, inputs, dim, size, threads, rebuild):
     counts, steps = SIZES[(dim, size)]
     names = ["nx", "ny", "nz"]
-    args = ["-in", os.path.join(inputs, f"in.pack{dim}")]
+    args = ["-in", os.path.join(inputs, f"pack{dim}.in")]
     for name, n in zip(names, counts):
         args += ["-var", name, str(n)]
     args += ["-var", "nsteps", str(steps), "-log", "none", "-nocite"]
@@ -88,7 +88,7 @@ def main():
     ap.add_argument("--threads", default="1,2")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--rebuild", action="store_true")
-    ap.add_argument("--inputs", default=os.path.join(os.path.dirname(ROOT), "shared", "peers"))
+    ap.add_argument("--inputs", default=os.path.join(ROOT, "benches", "lammps"))
     ap.add_argument("--markdown", action="store_true", help="print the table as Markdown")
     a = ap.parse_args()
 

@@ -27,6 +27,11 @@
 //! # }
 //! ```
 
+/// The README's code, compiled and run as doc tests so that its examples stay true.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;
+
 pub mod bench;
 pub mod parallel;
 #[cfg(feature = "plot")]

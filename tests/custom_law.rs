@@ -6,22 +6,20 @@
 use dem::contact::{ContactInput, ContactLaw, ContactOutput, Stiffness};
 use dem::prelude::*;
 
-// With the `serde` feature (a default of the facade) a law, its parameters and its state
-// derive serde's traits, so that a stage using them can be saved in a restart file.
+// The law derives none of serde's traits, and compiles and runs with the facade's `serde`
+// feature on (a default) all the same: only saving a restart file needs them (derive
+// `Serialize` and `Deserialize` on the law, its parameters and its state for that).
 
 /// The user's law.
 #[derive(Clone, Copy, Debug)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 struct RecordingSpring;
 
 #[derive(Clone, Copy, Debug)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 struct SpringParams {
     k: f64,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 struct Record {
     steps: u32,
     peak: f64,

@@ -17,7 +17,7 @@ use dem_core::{Dim, FormatName, Particles};
 /// Decides which pairs the contact stage leaves to another stage. Indices are the particles'
 /// indices of the moment (they change when the particles are sorted; [`Particles::id`] gives
 /// the id that stays).
-pub trait PairFilter<D: Dim>: Send + Sync + crate::MaybeSerde {
+pub trait PairFilter<D: Dim>: Send + Sync {
     /// False for a filter that never claims anything, so that the stage skips asking it.
     const ACTIVE: bool = true;
 

@@ -120,11 +120,14 @@ pub struct ContactOutput<D: Dim> {
 }
 
 /// A contact constitutive law.
-pub trait ContactLaw<D: Dim>: Send + Sync + crate::MaybeSerde {
+///
+/// Serde's traits are not required: a law (with its parameters and state) that derives them
+/// can be saved in restart files, one that does not runs all the same.
+pub trait ContactLaw<D: Dim>: Send + Sync {
     /// Parameters of a material pair (stiffnesses, friction, damping).
-    type Params: Copy + Debug + Send + Sync + crate::MaybeSerde;
+    type Params: Copy + Debug + Send + Sync;
     /// Per-contact history (e.g. the shear force). `Default` is the state of a new contact.
-    type State: Copy + Debug + Default + PartialEq + Send + Sync + crate::MaybeSerde;
+    type State: Copy + Debug + Default + PartialEq + Send + Sync;
 
     /// Updates `state` and returns the contact force for one step.
     fn force(&self, params: &Self::Params, input: &ContactInput<D>, state: &mut Self::State) -> ContactOutput<D>;

@@ -154,8 +154,19 @@ fn particle_pairs<D: dem_core::Dim, L: ContactLaw<D>, R: Send>(
 
 /// Particle-particle and particle-wall contacts under one law, on the pairs that the filter
 /// `F` leaves to it (by default all of them, [`AllPairs`]; see [`crate::filter`]).
+///
+/// With the `serde` feature the stage is saved (restart files) when its law, the law's
+/// parameters and state, and the filter are serializable; a law without serde's traits runs
+/// all the same, unsaved.
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(bound = ""))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "L: serde::Serialize, L::Params: serde::Serialize, L::State: serde::Serialize, F: serde::Serialize",
+        deserialize = "L: serde::Deserialize<'de>, L::Params: serde::Deserialize<'de>, \
+                       L::State: serde::Deserialize<'de>, F: serde::Deserialize<'de>"
+    ))
+)]
 pub struct ContactStage<D: WallDim, L: ContactLaw<D>, F: PairFilter<D> = AllPairs> {
     law: L,
     filter: F,
@@ -399,11 +410,20 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ContactStage<D, L, F> {
         let skin = self.settings.skin_fraction * rmax;
         self.list.skin = skin;
         let x = p.position();
-        if !x.is_empty() {
+        if !x.is_empty() && rmax > 0.0 {
             self.list.grid.build(x, 2.0 * rmax + skin, p.periodic())?;
         }
         let mut scratch = std::mem::take(&mut self.list.scratch);
-        self.list.grid.pairs_within(x, p.radius(), skin, &mut scratch);
+        let r = p.radius();
+        if rmax > 0.0 {
+            self.list.grid.pairs_within(x, r, skin, &mut scratch);
+        } else {
+            scratch.clear(); // point bodies only
+        }
+        // Point bodies (radius 0) have no shape to touch: a scan at each build.
+        if r.contains(&0.0) {
+            scratch.retain(|&(i, j)| r[i as usize] > 0.0 && r[j as usize] > 0.0);
+        }
         if F::ACTIVE {
             scratch.retain(|&(i, j)| !self.filter.claims(p, i as usize, j as usize));
         }
@@ -414,7 +434,7 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ContactStage<D, L, F> {
             let mut reach: f64 = 0.0;
             for (i, (&xi, &ri)) in x.iter().zip(p.radius()).enumerate() {
                 if let Some((d, _, _)) = wall.nearest(xi) {
-                    if d <= ri + skin && !(F::ACTIVE && self.filter.claims_wall(p, w, i)) {
+                    if ri > 0.0 && d <= ri + skin && !(F::ACTIVE && self.filter.claims_wall(p, w, i)) {
                         scratch.push((w as u32, i as u32));
                     }
                 }
@@ -441,7 +461,9 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ContactStage<D, L, F> {
         pp.retain(|&(i, j)| {
             let (i, j) = (i as usize, j as usize);
             let r = p.radius()[i] + p.radius()[j];
-            p.separation(i, j).norm_squared() < r * r && !self.filter.claims(p, i, j)
+            p.radius()[i].min(p.radius()[j]) > 0.0
+                && p.separation(i, j).norm_squared() < r * r
+                && !self.filter.claims(p, i, j)
         });
         let mut pw = Vec::new();
         for (w, wall) in self.walls.iter().enumerate() {
@@ -609,7 +631,7 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
         // A particle with no stiffness yet may touch something within the next steps: count one
         // prospective contact with its own material, so that an estimate exists.
         for i in 0..n {
-            if kt[i] == 0.0 {
+            if kt[i] == 0.0 && r[i] > 0.0 {
                 let k = self.law.stiffness(self.params.get(mat[i], mat[i]), 0.0, 0.5 * r[i]);
                 kt[i] += k.normal + k.shear;
                 kr[i] += k.shear * r[i] * r[i];

@@ -1,7 +1,7 @@
 //! Particle state as columns (struct of arrays), one whole vector per particle per quantity.
 
 use crate::dim::{Dim, Vector};
-use crate::error::{finite_vector, positive, InputError};
+use crate::error::{finite_vector, non_negative, positive, InputError};
 use crate::periodic::Periodic;
 
 /// Which degrees of freedom of a particle are fixed. A fixed degree of freedom keeps the velocity
@@ -60,12 +60,14 @@ pub struct ParticleDesc<D: Dim> {
     pub velocity: D::Vector,
     /// Initial angular velocity (rad/s, counter-clockwise positive).
     pub angular_velocity: D::Angular,
-    /// Radius (m), > 0.
+    /// Radius (m), > 0 for a disc or sphere; 0 for a body without a round shape (a point
+    /// body: a block's centroid, a gridpoint), which the contact stage and the overlap check
+    /// pass over and whose forces come from other stages.
     pub radius: f64,
     /// Mass (kg), > 0.
     pub mass: f64,
-    /// Moment of inertia (kg m^2), > 0. Defaults to a solid disc (m r^2 / 2) or sphere
-    /// (2 m r^2 / 5).
+    /// Moment of inertia (kg m^2), > 0; 0 only when every rotational degree of freedom is
+    /// fixed. Defaults to a solid disc (m r^2 / 2) or sphere (2 m r^2 / 5).
     pub inertia: f64,
     /// Material id, an index into the contact law's parameter table.
     pub material: u32,
@@ -86,6 +88,21 @@ impl<D: Dim> ParticleDesc<D> {
             material: 0,
             fixity: Fixity::FREE,
         }
+    }
+    /// A point body of mass `mass` at `position`: no round shape (radius 0), no inertia and
+    /// its rotation fixed, as a deformable block's gridpoint. A rigid block is a point body
+    /// given its polar moment of inertia and its rotation freed
+    /// (`.inertia(i).fixity(Fixity::FREE)`).
+    pub fn point(position: D::Vector, mass: f64) -> Self {
+        Self {
+            inertia: 0.0,
+            fixity: Fixity::rotations::<D>(),
+            ..Self::new(position, 0.0, mass)
+        }
+    }
+    /// Whether it has a round shape (radius > 0) that contacts act on.
+    pub fn is_round(&self) -> bool {
+        self.radius > 0.0
     }
     /// A solid particle of density `density` (kg/m^3; 2D: per unit thickness).
     pub fn with_density(position: D::Vector, radius: f64, density: f64) -> Self {
@@ -122,11 +139,20 @@ impl<D: Dim> ParticleDesc<D> {
         finite_vector("particle position", self.position)?;
         finite_vector("particle velocity", self.velocity)?;
         finite_vector("particle angular velocity", self.angular_velocity)?;
-        positive("particle radius", self.radius)?;
+        non_negative("particle radius", self.radius)?;
         positive("particle mass", self.mass)?;
-        positive("particle moment of inertia", self.inertia)?;
-        Ok(())
+        check_inertia::<D>(self.inertia, self.fixity)
     }
+}
+
+/// A moment of inertia (kg m^2): > 0, or 0 when every rotational degree of freedom is fixed.
+pub(crate) fn check_inertia<D: Dim>(inertia: f64, fixity: Fixity) -> Result<(), InputError> {
+    let rotations = Fixity::rotations::<D>().0;
+    if inertia == 0.0 && fixity.0 & rotations == rotations {
+        return Ok(());
+    }
+    positive("particle moment of inertia (0 only with every rotation fixed)", inertia)?;
+    Ok(())
 }
 
 /// The particles of a scene as columns. Index `i` of every column belongs to particle `i`.
@@ -360,10 +386,15 @@ mod tests {
         let d = ParticleDesc::<D2>::new(DVec2::ZERO, -1.0, 1.0);
         assert_eq!(
             d.validate(),
-            Err(InputError::NotPositive {
+            Err(InputError::Negative {
                 what: "particle radius",
                 value: -1.0
             })
         );
+        // Radius 0 is a point body, which needs its rotations fixed when it has no inertia.
+        let point = ParticleDesc::<D2>::new(DVec2::ZERO, 0.0, 1.0);
+        assert_eq!(point.inertia, 0.0);
+        assert!(matches!(point.validate(), Err(InputError::NotPositive { .. })));
+        assert_eq!(point.fixity(Fixity::rotations::<D2>()).validate(), Ok(()));
     }
 }

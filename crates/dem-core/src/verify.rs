@@ -1,4 +1,6 @@
-//! Error-against-run-time tables and the one-line JSON verdict of verification runs.
+//! Error-against-run-time tables and the one-line JSON verdict of verification runs (the
+//! examples' command line, which prints the verdict and exits with it, is the dev-only
+//! `dem-cli` crate).
 
 use std::fmt::Write as _;
 
@@ -168,12 +170,6 @@ pub struct Verdict {
 }
 
 impl Verdict {
-    /// Prints the JSON line and ends the process, with a non-zero code when the check failed.
-    pub fn finish(&self) -> ! {
-        println!("{}", self.json());
-        std::process::exit(if self.pass { 0 } else { 1 })
-    }
-
     /// `{"case": ..., "max_rel_error": ..., "tolerance": ..., "wall_s": ..., "pass": ...}`.
     pub fn json(&self) -> String {
         let case: String = self
@@ -202,39 +198,6 @@ impl Verdict {
             self.pass
         )
     }
-}
-
-/// The value after `--name` on the command line, if present.
-pub fn flag_value(name: &str) -> Option<String> {
-    let flag = format!("--{name}");
-    let mut args = std::env::args().skip_while(|a| *a != flag);
-    args.next()?;
-    args.next()
-}
-
-/// True when `--name` is on the command line.
-pub fn has_flag(name: &str) -> bool {
-    let flag = format!("--{name}");
-    std::env::args().any(|a| a == flag)
-}
-
-/// The value after `--name` parsed as `T`, `default` when absent; an unparsable value is an
-/// error that names the flag.
-pub fn parsed_flag<T: std::str::FromStr>(name: &str, default: T) -> Result<T, String> {
-    match flag_value(name) {
-        None => Ok(default),
-        Some(v) => v.parse().map_err(|_| format!("--{name}: cannot read {v:?}")),
-    }
-}
-
-/// The directory given as `--out DIR` on the command line (created if missing), or `None`.
-pub fn out_dir_from_args() -> std::io::Result<Option<std::path::PathBuf>> {
-    let Some(dir) = flag_value("out") else {
-        return Ok(None);
-    };
-    let dir = std::path::PathBuf::from(dir);
-    std::fs::create_dir_all(&dir)?;
-    Ok(Some(dir))
 }
 
 /// Records one impact from samples of the overlap (positive in contact) at successive times:

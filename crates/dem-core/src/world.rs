@@ -297,7 +297,14 @@ impl<D: Dim> World<D> {
             return Ok(());
         }
         let frac = self.config.max_initial_overlap;
+        let rmax = p.max_radius();
+        if rmax == 0.0 {
+            return Ok(()); // point bodies only: nothing can overlap
+        }
         let check = |i: usize, j: usize| -> Result<(), InputError> {
+            if p.radius[i] == 0.0 || p.radius[j] == 0.0 {
+                return Ok(()); // a point body has no shape to overlap
+            }
             let d = p.separation(j, i).norm();
             let overlap = p.radius[i] + p.radius[j] - d;
             let r = p.radius[i].min(p.radius[j]);
@@ -317,7 +324,7 @@ impl<D: Dim> World<D> {
             return (0..first).try_for_each(|j| check(i, j));
         }
         let mut grid = CellGrid::new();
-        grid.build(&p.position, 2.0 * p.max_radius(), &p.periodic)?;
+        grid.build(&p.position, 2.0 * rmax, &p.periodic)?;
         for i in first..n {
             let mut result = Ok(());
             grid.for_each_near(p.position[i], |j| {
@@ -448,13 +455,17 @@ impl<D: Dim> World<D> {
 
     /// Multiplies every radius by `factor` (> 0), keeping each particle's density: masses scale
     /// by factor^DIM (2D: per unit thickness) and moments of inertia by factor^(DIM + 2). This is
-    /// PFC's radius expansion; it creates overlaps on purpose, so none is checked.
+    /// PFC's radius expansion; it creates overlaps on purpose, so none is checked. Point bodies
+    /// (radius 0) are left as they are.
     pub fn scale_radii(&mut self, factor: f64) -> Result<(), InputError> {
         positive("radius scale factor", factor)?;
         let p = &mut self.particles;
         p.revision += 1;
         let mass_factor = factor.powi(D::DIM as i32);
         for i in 0..p.len() {
+            if p.radius[i] == 0.0 {
+                continue;
+            }
             p.radius[i] *= factor;
             p.mass[i] *= mass_factor;
             p.inertia[i] *= mass_factor * factor * factor;
@@ -475,7 +486,24 @@ impl<D: Dim> World<D> {
                 count: dofs,
             });
         }
+        crate::particles::check_inertia::<D>(self.particles.inertia[i], f)?;
         self.particles.fixity[i] = f;
+        self.integrator_ready = false;
+        self.ledger.rebase();
+        Ok(())
+    }
+
+    /// Sets the mass (kg, > 0) and moment of inertia (kg m^2, > 0, or 0 with every rotation
+    /// fixed) of particle `i`, its shape unchanged: for density scaling, where quasi-static
+    /// runs give every body the mass that lets them take a larger step (PFC's and UDEC's
+    /// mass scaling; the critical step sqrt(m/k) grows as sqrt(m)), and for bodies whose mass
+    /// another stage computes (blocks, gridpoints). The energy balance restarts.
+    pub fn set_mass(&mut self, i: usize, mass: f64, inertia: f64) -> Result<(), InputError> {
+        self.particles.check_index(i)?;
+        positive("particle mass", mass)?;
+        crate::particles::check_inertia::<D>(inertia, self.particles.fixity[i])?;
+        self.particles.mass[i] = mass;
+        self.particles.inertia[i] = inertia;
         self.integrator_ready = false;
         self.ledger.rebase();
         Ok(())
@@ -837,10 +865,11 @@ impl<D: Dim> World<D> {
             return Err(InputError::CannotRenumber);
         }
         let p = &self.particles;
-        if p.len() < 2 {
-            return Ok(false);
+        let rmax = p.max_radius();
+        if p.len() < 2 || rmax == 0.0 {
+            return Ok(false); // nothing to sort, or point bodies only: no contacts to keep near
         }
-        let map = Renumbering::by_cell(&p.position, 2.0 * p.max_radius(), &p.periodic)?;
+        let map = Renumbering::by_cell(&p.position, 2.0 * rmax, &p.periodic)?;
         if map.is_identity() {
             return Ok(false);
         }

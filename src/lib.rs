@@ -36,6 +36,7 @@ pub mod bench;
 pub mod parallel;
 #[cfg(feature = "plot")]
 pub mod plot;
+#[cfg(feature = "progress")]
 pub mod progress;
 #[cfg(feature = "serde")]
 pub mod restart;

@@ -44,6 +44,75 @@ pub fn linear_dashpot_duration(m_eff: f64, k: f64, beta: f64) -> f64 {
     PI / ((k / m_eff).sqrt() * (1.0 - beta * beta).sqrt())
 }
 
+/// Restitution coefficient of a Hertzian impact with the Hertz-Mindlin law's normal dashpot of
+/// critical ratio `beta` (c_n = 2 beta sqrt(m* k_n), k_n = 2 E* sqrt(R* delta) the tangent
+/// stiffness), found by integrating the impact. With x = delta / X and t = tau T, where
+/// m X / T^2 = K X^(3/2) (K = 4/3 E* sqrt(R*)) and X / T the approach speed, the equation of
+/// motion m delta'' = -K delta^(3/2) - c_n delta' becomes
+///
+///   x'' = -x^(3/2) - 2 sqrt(3/2) beta x^(1/4) x',   x(0) = 0, x'(0) = 1,
+///
+/// free of the masses, moduli and speed: e depends on beta alone (the dashpot's x^(1/4) makes
+/// it so; Tsuji et al. 1992). Without `tension` the total force is clipped at zero as the law
+/// clips it. Classical Runge-Kutta on steps of 1e-4 (the contact lasts about 3.2), the exit
+/// found by linear interpolation; the error is below 1e-6 (a test halves the step). A contact
+/// still closed at tau = 100 counts as no rebound (e = 0).
+pub fn hertz_dashpot_restitution(beta: f64, tension: bool) -> f64 {
+    hertz_dashpot_restitution_with_step(beta, tension, 1e-4)
+}
+
+fn hertz_dashpot_restitution_with_step(beta: f64, tension: bool, h: f64) -> f64 {
+    let c = 2.0 * 1.5f64.sqrt() * beta;
+    let accel = |x: f64, v: f64| {
+        let x = x.max(0.0);
+        let f = x * x.sqrt() + c * x.sqrt().sqrt() * v;
+        -(if tension { f } else { f.max(0.0) })
+    };
+    let (mut x, mut v) = (0.0f64, 1.0f64);
+    // An undamped contact lasts about 3.2; a dashpot that pulls can hold the bodies together,
+    // creeping towards separation without reaching it: no rebound within 100.
+    for _ in 0..(100.0 / h) as usize {
+        let (k1x, k1v) = (v, accel(x, v));
+        let (k2x, k2v) = (v + 0.5 * h * k1v, accel(x + 0.5 * h * k1x, v + 0.5 * h * k1v));
+        let (k3x, k3v) = (v + 0.5 * h * k2v, accel(x + 0.5 * h * k2x, v + 0.5 * h * k2v));
+        let (k4x, k4v) = (v + h * k3v, accel(x + h * k3x, v + h * k3v));
+        let nx = x + h / 6.0 * (k1x + 2.0 * k2x + 2.0 * k3x + k4x);
+        let nv = v + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        if nx <= 0.0 && nv < 0.0 {
+            // The exit between the two states: the speed there by linear interpolation.
+            let s = x / (x - nx);
+            return -(v + s * (nv - v));
+        }
+        (x, v) = (nx, nv);
+    }
+    0.0
+}
+
+/// The critical damping ratio beta of the Hertz-Mindlin law's normal dashpot that gives the
+/// restitution coefficient `e` ([`hertz_dashpot_restitution`] inverted by bisection, to 1e-12
+/// in beta), or `None` when `e` lies outside what beta in [0, 1) reaches: (e(0.999), 1].
+pub fn hertz_damping_for_restitution(e: f64, tension: bool) -> Option<f64> {
+    if !(e > 0.0 && e <= 1.0) {
+        return None;
+    }
+    if e == 1.0 {
+        return Some(0.0);
+    }
+    let (mut lo, mut hi) = (0.0f64, 0.999f64);
+    if hertz_dashpot_restitution(hi, tension) > e {
+        return None;
+    }
+    while hi - lo > 1e-12 {
+        let mid = 0.5 * (lo + hi);
+        if hertz_dashpot_restitution(mid, tension) > e {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(0.5 * (lo + hi))
+}
+
 /// Lanczos approximation of the gamma function (g = 7, 9 terms; relative error ~1e-15 for
 /// x > 0).
 pub fn gamma(x: f64) -> f64 {
@@ -127,5 +196,32 @@ mod tests {
     fn restitution_limits() {
         assert_eq!(linear_dashpot_restitution(0.0), 1.0);
         assert!(linear_dashpot_restitution(0.5) < 0.2);
+    }
+
+    #[test]
+    fn hertz_restitution_is_converged_and_inverts() {
+        assert!((hertz_dashpot_restitution(0.0, false) - 1.0).abs() < 1e-10);
+        for tension in [false, true] {
+            for beta in [0.05, 0.3, 0.7] {
+                let e = hertz_dashpot_restitution(beta, tension);
+                let finer = hertz_dashpot_restitution_with_step(beta, tension, 5e-5);
+                assert!((e - finer).abs() < 1e-6, "beta {beta}: {e} against {finer}");
+                let back = hertz_damping_for_restitution(e, tension).unwrap();
+                assert!((back - beta).abs() < 1e-9, "{back} against {beta}");
+            }
+            // More damping, less rebound; letting the dashpot pull takes more.
+            assert!(hertz_dashpot_restitution(0.3, tension) < hertz_dashpot_restitution(0.2, tension));
+        }
+        assert!(hertz_dashpot_restitution(0.3, true) < hertz_dashpot_restitution(0.3, false));
+        // The linear spring's rule beta = -ln e / sqrt(pi^2 + ln^2 e) for e = 0.5 gives a
+        // Hertzian contact with this dashpot a rebound more than 3% too high.
+        let ln = 0.5f64.ln();
+        let rule = -ln / (PI * PI + ln * ln).sqrt();
+        let e = hertz_dashpot_restitution(rule, false);
+        assert!(e > 0.515 && e < 0.6, "{e}");
+        assert_eq!(hertz_damping_for_restitution(1.0, false), Some(0.0));
+        assert_eq!(hertz_damping_for_restitution(0.0, false), None);
+        assert_eq!(hertz_damping_for_restitution(1e-9, false), None);
+        assert_eq!(hertz_damping_for_restitution(f64::NAN, true), None);
     }
 }

@@ -2,7 +2,9 @@
 //! PFC's Hertz model, LIGGGHTS and Yade's `Law2_ScGeom_MindlinPhys_Mindlin`).
 //!
 //! * Normal: F_n = 4/3 E* sqrt(R*) delta^(3/2), tangent stiffness k_n = 2 E* sqrt(R* delta);
-//!   optional dashpot c_n = 2 beta sqrt(m* k_n); no tension.
+//!   optional dashpot c_n = 2 beta sqrt(m* k_n), beta given directly or from a coefficient
+//!   of restitution by the law's own impact equation ([`HertzParams::with_restitution`]); no
+//!   tension unless the dashpot may pull ([`HertzParams::with_dashpot_tension`]).
 //! * Shear: tangent stiffness k_s = 8 G* sqrt(R* delta); the shear force is kept as a force,
 //!   rotated into the current tangent plane and incremented by -k_s v_t dt, so a stiffness
 //!   that changes with the overlap acts on increments only; Coulomb limit mu F_n.
@@ -62,6 +64,9 @@ pub struct HertzParams {
     pub friction: f64,
     /// Fraction of critical damping of the normal dashpot, in [0, 1).
     pub damping_ratio: f64,
+    /// Let the normal dashpot pull (the total normal force may be negative while in contact).
+    #[cfg_attr(feature = "serde", serde(default))]
+    pub dashpot_tension: bool,
 }
 
 impl HertzParams {
@@ -76,6 +81,41 @@ impl HertzParams {
             effective_shear: g,
             friction: a.friction.min(b.friction),
             damping_ratio: 0.0,
+            dashpot_tension: false,
+        }
+    }
+    /// A particle of material `m` against a rigid wall (infinite modulus): E* = E / (1 - nu^2),
+    /// G* = E / (2 (2 - nu)(1 + nu)), the particle's friction, no damping.
+    pub fn rigid_wall(m: &ElasticMaterial) -> Self {
+        Self {
+            effective_young: m.young / (1.0 - m.poisson * m.poisson),
+            effective_shear: m.young / (2.0 * (2.0 - m.poisson) * (1.0 + m.poisson)),
+            friction: m.friction,
+            damping_ratio: 0.0,
+            dashpot_tension: false,
+        }
+    }
+    /// Lets the normal dashpot pull (call before [`HertzParams::with_restitution`], whose
+    /// mapping depends on it).
+    pub fn with_dashpot_tension(mut self, on: bool) -> Self {
+        self.dashpot_tension = on;
+        self
+    }
+    /// With the normal dashpot that gives the coefficient of restitution `e` in a head-on
+    /// impact, exactly for this law: beta from the law's own impact equation
+    /// ([`crate::analytic::hertz_damping_for_restitution`]), which for Hertz contacts depends
+    /// on e alone. (The linear spring's rule beta = -ln e / sqrt(pi^2 + ln^2 e), applied to
+    /// this dashpot, gives e = 0.52 for 0.5.) `e` must lie in (e(beta = 0.999), 1]: down to
+    /// 0.12 without dashpot tension, any e > 0 with it.
+    pub fn with_restitution(self, e: f64) -> Result<Self, InputError> {
+        finite("coefficient of restitution", e)?;
+        match crate::analytic::hertz_damping_for_restitution(e, self.dashpot_tension) {
+            Some(beta) => self.with_damping(beta),
+            None => Err(InputError::OutOfRange {
+                what: "coefficient of restitution (Hertz dashpot, beta < 1)",
+                range: "(e(0.999), 1]",
+                value: e,
+            }),
         }
     }
     /// With a normal dashpot of critical ratio `beta` in [0, 1).
@@ -128,10 +168,11 @@ impl<D: Dim> ContactLaw<D> for HertzMindlin {
         let spring = 2.0 / 3.0 * kn * c.overlap; // 4/3 E* sqrt(R*) delta^(3/2)
         let vn = c.relative_velocity.dot(c.normal);
         let cn = 2.0 * p.damping_ratio * (c.effective_mass * kn).sqrt();
-        let fn_total = (spring - cn * vn).max(0.0);
+        let pushed = spring - cn * vn;
+        let fn_total = if p.dashpot_tension { pushed } else { pushed.max(0.0) };
         let vt = c.relative_velocity - c.normal * vn;
         let friction_dissipated = if ks > 0.0 {
-            update_shear_force::<D>(&mut state.force, c.normal, vt, ks, p.friction, fn_total, c.dt)
+            update_shear_force::<D>(&mut state.force, c.normal, vt, ks, p.friction, fn_total.max(0.0), c.dt)
         } else {
             state.force = D::Vector::ZERO;
             0.0

@@ -23,6 +23,10 @@
 //!   delta = r_1 + r_2 - |x_2 - x_1| is positive when the bodies interpenetrate. Normal contact
 //!   force is compressive-positive in the contact laws (`F_n = k_n delta`) and acts on the
 //!   second body as +F_n n (pushing it away), on the first as -F_n n.
+//! * The contact point lies on the line of centres at r_1 - delta/2 from the first centre
+//!   (r_2 - delta/2 from the second): the lever arms of a contact's moments and of the spin
+//!   velocity at the contact are R - delta/2, not R; against a wall, the arm is r - delta/2
+//!   along the wall's normal.
 //! * Gravity is a vector acceleration, e.g. (0, -9.81) in 2D or (0, 0, -9.81) in 3D.
 //! * Stress (used by later measurement tools) is tension-positive, as in continuum mechanics.
 //! * With the leapfrog integrator, stored velocities are half a step behind the positions

@@ -56,7 +56,8 @@ impl Fixity {
 pub struct ParticleDesc<D: Dim> {
     /// Centre position (m).
     pub position: D::Vector,
-    /// Initial velocity (m/s); with the leapfrog integrator this is the velocity at -dt/2.
+    /// Initial velocity (m/s), at t = 0: the leapfrog's first kick is a half kick,
+    /// v(dt/2) = v(0) + a(0) dt/2, after which the stored velocities are at half steps.
     pub velocity: D::Vector,
     /// Initial angular velocity (rad/s, counter-clockwise positive).
     pub angular_velocity: D::Angular,

@@ -167,6 +167,7 @@ fn main() {
             dem::plot::force_network_png(
                 &dir.join(format!("{name}.png")),
                 sim.world.particles(),
+                sim.stages.walls(),
                 &sim.stages,
                 (DVec2::new(-0.5, -0.5), DVec2::new(6.5, 6.5)),
                 700,

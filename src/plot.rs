@@ -3,8 +3,8 @@
 //! and from a centre to the contact point on a wall, with a thickness proportional to the
 //! force.
 
-use dem_contact::{ContactLaw, ContactStage, PairFilter, Wall2};
-use dem_core::{Particles, Vector, D2};
+use dem_contact::{Boundary, Wall2};
+use dem_core::{ForceStage, Particles, Vector, D2};
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -18,13 +18,15 @@ pub struct PlotError {
     pub detail: String,
 }
 
-/// Draws particles (outlines), line and segment walls and the contact-force network of a 2D
+/// Draws particles (outlines), line and segment walls and the force network of every
+/// interaction the stages list (contacts, bonds, ...; [`ForceStage::interactions`]) of a 2D
 /// scene into a `size` x `size` PNG covering `[lo, hi]` (m). The thickest line, `max_width`
 /// pixels, is the largest force.
-pub fn force_network_png<L: ContactLaw<D2>, F: PairFilter<D2>>(
+pub fn force_network_png<S: ForceStage<D2>>(
     path: &Path,
     particles: &Particles<D2>,
-    stage: &ContactStage<D2, L, F>,
+    walls: &[Boundary<D2>],
+    stages: &S,
     (lo, hi): (dem_core::glam::DVec2, dem_core::glam::DVec2),
     size: u32,
     max_width: f64,
@@ -33,13 +35,16 @@ pub fn force_network_png<L: ContactLaw<D2>, F: PairFilter<D2>>(
         path: path.display().to_string(),
         detail: e.to_string(),
     };
-    // The forces first: without them no file is begun.
-    let pp: Vec<_> = stage
-        .particle_contacts()
-        .contact_forces()
-        .map_err(|e| err(&e))?
-        .collect();
-    let pw: Vec<_> = stage.wall_contacts().contact_forces().map_err(|e| err(&e))?.collect();
+    // The forces first: without them no file is begun. Each line runs between the two
+    // particles' centres, or from a particle's centre to the point on a wall.
+    let x = particles.position();
+    let mut network = Vec::new();
+    stages
+        .interactions(particles, &mut |c| {
+            let from = c.first.map_or(c.point, |i| x[i]);
+            network.push((from, x[c.second], c.force.norm()));
+        })
+        .map_err(|e| err(&e))?;
     let root = BitMapBackend::new(path, (size, size)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let scale = f64::from(size) / (hi - lo).max_element();
@@ -47,13 +52,12 @@ pub fn force_network_png<L: ContactLaw<D2>, F: PairFilter<D2>>(
         let q = (p - lo) * scale;
         (q.x.round() as i32, (f64::from(size) - q.y).round() as i32)
     };
-    let x = particles.position();
     for (i, &r) in particles.radius().iter().enumerate() {
         let c = px(x[i]);
         root.draw(&Circle::new(c, (r * scale).round() as i32, BLACK.stroke_width(1)))
             .map_err(|e| err(&e))?;
     }
-    for wall in stage.walls() {
+    for wall in walls {
         let ends = match wall.shape() {
             Wall2::Segment(s) => Some((s.a, s.b)),
             Wall2::Line { point, normal } => {
@@ -71,23 +75,14 @@ pub fn force_network_png<L: ContactLaw<D2>, F: PairFilter<D2>>(
             .map_err(|e| err(&e))?;
         }
     }
-    let fmax = pp.iter().chain(&pw).map(|(_, f)| f.norm()).fold(0.0, f64::max);
+    let fmax = network.iter().map(|&(_, _, f)| f).fold(0.0, f64::max);
     if fmax == 0.0 {
         return root.present().map_err(|e| err(&e));
     }
     let width = |f: f64| ((f / fmax * max_width).round() as u32).max(1);
-    for ((i, j), f) in pp {
-        let line = PathElement::new(
-            vec![px(x[i as usize]), px(x[j as usize])],
-            RED.stroke_width(width(f.norm())),
-        );
+    for (a, b, f) in network {
+        let line = PathElement::new(vec![px(a), px(b)], RED.stroke_width(width(f)));
         root.draw(&line).map_err(|e| err(&e))?;
-    }
-    for ((w, i), f) in pw {
-        if let Some((_, p, _)) = stage.walls()[w as usize].nearest(x[i as usize]) {
-            let line = PathElement::new(vec![px(x[i as usize]), px(p)], RED.stroke_width(width(f.norm())));
-            root.draw(&line).map_err(|e| err(&e))?;
-        }
     }
     root.present().map_err(|e| err(&e))
 }

@@ -5,7 +5,7 @@
 
 use dem_contact::{ContactLaw, ContactStage, PairFilter, WallDim};
 use dem_core::glam::DVec3;
-use dem_core::{Dim, Vector, World};
+use dem_core::{Dim, ForceStage, Vector, World};
 use std::path::Path;
 use vtkio::model::{
     Attribute, Attributes, ByteOrder, CellType, Cells, DataSet, UnstructuredGridPiece, Version, VertexNumbers,
@@ -105,43 +105,38 @@ pub fn write_particles<D: Dim>(path: &Path, world: &World<D>) -> Result<(), VtkE
     write(path, "dem particles", &points, cells, vec![CellType::Vertex; n], data)
 }
 
-/// The contact-force network: a line between the centres of each pair in contact, and from a
-/// centre to the contact point on a wall, with `force` (the vector on the second body) and
-/// `normal_force` (its magnitude) on each line. A pair across a periodic boundary is drawn from
-/// the first centre to the image of the second.
-pub fn write_contacts<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>>(
-    path: &Path,
-    world: &World<D>,
-    stage: &ContactStage<D, L, F>,
-) -> Result<(), VtkError> {
-    let unrecorded = |e: dem_core::InputError| VtkError::at(path, e.to_string());
-    let (pairs, walls) = (
-        stage.particle_contacts().contact_forces().map_err(unrecorded)?,
-        stage.wall_contacts().contact_forces().map_err(unrecorded)?,
-    );
+/// The force network of every interaction the stages list ([`ForceStage::interactions`]:
+/// contacts, bonds, ...): a line between the centres of two particles, and from a particle's
+/// centre to the point of an interaction with a body that is not a particle (a wall), with
+/// `force` (the vector on the second body) and `normal_force` (its magnitude) on each line. A
+/// pair across a periodic boundary is drawn from the first centre to the image of the second.
+pub fn write_contacts<D: WallDim, S: ForceStage<D>>(path: &Path, world: &World<D>, stages: &S) -> Result<(), VtkError> {
     let p = world.particles();
     let x = p.position();
     let mut points: Vec<DVec3> = x.iter().map(|&v| D::to_3d(v)).collect();
     let mut cells = Vec::new();
     let mut force = Vec::new();
-    for ((i, j), f) in pairs {
-        let (a, b) = (i as usize, j as usize);
-        let d = p.separation(a, b);
-        if d == x[b] - x[a] {
-            cells.push(vec![i, j]);
-        } else {
-            points.push(D::to_3d(x[a] + d));
-            cells.push(vec![i, points.len() as u32 - 1]);
-        }
-        force.push(f);
-    }
-    for ((w, i), f) in walls {
-        if let Some((_, p, _)) = stage.walls()[w as usize].nearest(x[i as usize]) {
-            points.push(D::to_3d(p));
-            cells.push(vec![i, points.len() as u32 - 1]);
-            force.push(f);
-        }
-    }
+    stages
+        .interactions(p, &mut |c| {
+            let j = c.second as u32;
+            match c.first {
+                Some(a) => {
+                    let d = p.separation(a, c.second);
+                    if d == x[c.second] - x[a] {
+                        cells.push(vec![a as u32, j]);
+                    } else {
+                        points.push(D::to_3d(x[a] + d));
+                        cells.push(vec![a as u32, points.len() as u32 - 1]);
+                    }
+                }
+                None => {
+                    points.push(D::to_3d(c.point));
+                    cells.push(vec![j, points.len() as u32 - 1]);
+                }
+            }
+            force.push(c.force);
+        })
+        .map_err(|e| VtkError::at(path, e.to_string()))?;
     let data = Attributes {
         point: Vec::new(),
         cell: vec![

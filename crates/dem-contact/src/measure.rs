@@ -1,5 +1,5 @@
-//! Measurement: average stress, porosity, coordination number and fabric, read from the
-//! contact stage and the particles without changing either.
+//! Measurement: average stress (from every stage's interactions), porosity, coordination
+//! number and fabric (from the contact stage), read without changing anything.
 //!
 //! * Average stress (Love 1927; Christoffersen et al. 1981; PFC's measurement logic):
 //!   sigma_ij = (1/V) sum over particles p in the region, sum over contacts c of p, of
@@ -24,7 +24,7 @@ use crate::law::ContactLaw;
 use crate::stage::ContactStage;
 use crate::wall::WallDim;
 use dem_core::glam::DMat3;
-use dem_core::{Dim, InputError, Particles, Vector};
+use dem_core::{Dim, ForceStage, InputError, Particles, Vector};
 use std::f64::consts::PI;
 
 /// Where to measure.
@@ -66,41 +66,28 @@ fn outer<D: Dim>(f: D::Vector, l: D::Vector) -> DMat3 {
     DMat3::from_cols(f * l.x, f * l.y, f * l.z)
 }
 
-/// Average stress tensor over `region` (Pa, tension positive), from the particles whose centres
-/// lie in it; needs the contact forces recorded
-/// ([`crate::ContactSettings::record_forces`]).
-pub fn average_stress<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>>(
-    stage: &ContactStage<D, L, F>,
+/// Average stress tensor over `region` (Pa, tension positive), from the interactions every
+/// stage of `stages` lists ([`ForceStage::interactions`]: contacts, bonds, ...) on the
+/// particles whose centres lie in it: sigma = (1/V) sum over those particles of
+/// f (x) (point - centre), f the force on the particle (a compressed contact gives negative
+/// stress); needs the forces recorded ([`crate::ContactSettings::record_forces`]).
+pub fn average_stress<D: Dim, S: ForceStage<D>>(
+    stages: &S,
     particles: &Particles<D>,
     region: &Region<D>,
 ) -> Result<DMat3, InputError> {
-    let (x, r) = (particles.position(), particles.radius());
+    let x = particles.position();
+    let periodic = particles.periodic();
     let mut sum = DMat3::ZERO;
-    for ((i, j), f) in stage.particle_contacts().contact_forces()? {
-        let (i, j) = (i as usize, j as usize);
-        let d = particles.separation(i, j);
-        let dist = d.norm();
-        if dist == 0.0 {
-            continue;
+    stages.interactions(particles, &mut |c| {
+        let arm = |body: usize| periodic.minimum_image(c.point - x[body]);
+        if let Some(i) = c.first.filter(|&i| region.contains(x[i])) {
+            sum += outer::<D>(-c.force, arm(i));
         }
-        let n = d * (1.0 / dist);
-        let overlap = r[i] + r[j] - dist;
-        if region.contains(x[i]) {
-            sum += outer::<D>(-f, n * (r[i] - 0.5 * overlap));
+        if region.contains(x[c.second]) {
+            sum += outer::<D>(c.force, arm(c.second));
         }
-        if region.contains(x[j]) {
-            sum += outer::<D>(f, n * -(r[j] - 0.5 * overlap));
-        }
-    }
-    for ((w, i), f) in stage.wall_contacts().contact_forces()? {
-        let i = i as usize;
-        if !region.contains(x[i]) {
-            continue;
-        }
-        if let Some((dist, _, n)) = stage.walls()[w as usize].nearest(x[i]) {
-            sum += outer::<D>(f, n * -(r[i] - 0.5 * (r[i] - dist)));
-        }
-    }
+    })?;
     Ok(sum * (1.0 / region.volume()))
 }
 

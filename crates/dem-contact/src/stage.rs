@@ -19,8 +19,8 @@ use crate::wall::WallDim;
 use crate::wall_pairs::{add_wall_terms, WallPass, WallTerm};
 use dem_core::grid::CellGrid;
 use dem_core::{
-    positive, ForceBuffers, ForceStage, InputError, Particles, Periodic, Renumbering, StageContext, StageEnergy,
-    StepError, Vector,
+    positive, ForceBuffers, ForceStage, InputError, Interaction, Particles, Periodic, Renumbering, StageContext,
+    StageEnergy, StepError, Vector,
 };
 
 /// Settings of the contact stage.
@@ -641,6 +641,43 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
 
     fn energy(&self) -> StageEnergy {
         self.energy
+    }
+
+    /// Particle pairs in contact (point on the line of centres at r_i - delta/2 from the
+    /// first), then particle-wall contacts (the wall first, point r - delta/2 from the
+    /// particle's centre along the wall's normal).
+    fn interactions(&self, p: &Particles<D>, each: &mut dyn FnMut(Interaction<D>)) -> Result<(), InputError> {
+        let (x, r) = (p.position(), p.radius());
+        for ((i, j), force) in self.particle_contacts.contact_forces()? {
+            let (i, j) = (i as usize, j as usize);
+            let d = p.separation(i, j);
+            let dist = d.norm();
+            if dist == 0.0 {
+                continue;
+            }
+            let normal = d * (1.0 / dist);
+            let overlap = r[i] + r[j] - dist;
+            each(Interaction {
+                first: Some(i),
+                second: j,
+                point: x[i] + normal * (r[i] - 0.5 * overlap),
+                normal,
+                force,
+            });
+        }
+        for ((w, i), force) in self.wall_contacts.contact_forces()? {
+            let i = i as usize;
+            if let Some((dist, _, normal)) = self.walls[w as usize].nearest(x[i]) {
+                each(Interaction {
+                    first: None,
+                    second: i,
+                    point: x[i] - normal * (r[i] - 0.5 * (r[i] - dist)),
+                    normal,
+                    force,
+                });
+            }
+        }
+        Ok(())
     }
 
     fn force_magnitude_sum(&self) -> Result<f64, InputError> {

@@ -83,6 +83,7 @@ mod format_name;
 pub mod grid;
 mod history;
 mod integrator;
+mod interaction;
 pub mod lanes;
 mod particles;
 pub mod periodic;
@@ -100,6 +101,7 @@ pub use error::{finite, finite_vector, non_negative, positive, Body, InputError,
 pub use format_name::FormatName;
 pub use history::History;
 pub use integrator::Integrator;
+pub use interaction::Interaction;
 pub use particles::{Fixity, ParticleDesc, Particles};
 pub use periodic::{Period, Periodic};
 pub use renumber::Renumbering;

@@ -135,6 +135,19 @@ pub trait ForceStage<D: Dim> {
         Ok(0.0)
     }
 
+    /// Calls `each` with every interaction the stage put forces through at the last
+    /// evaluation (its bodies, point, normal and force, at the particles' current positions),
+    /// for measurement and output ([`crate::Interaction`]); the default lists none. Fails with
+    /// [`crate::InputError::NotRecorded`] when the stage is set not to keep its forces.
+    fn interactions(
+        &self,
+        particles: &Particles<D>,
+        each: &mut dyn FnMut(crate::Interaction<D>),
+    ) -> Result<(), crate::InputError> {
+        let _ = (particles, each);
+        Ok(())
+    }
+
     /// Checks that a stage read from outside (a restart file) fits `particles`: every index in
     /// range, every table consistent.
     fn check_consistency(&self, particles: &Particles<D>) -> Result<(), crate::InputError> {
@@ -213,6 +226,16 @@ macro_rules! tuple_stage {
                 Ok(0.0 $(+ $name.force_magnitude_sum()?)+)
             }
             #[allow(non_snake_case)]
+            fn interactions(
+                &self,
+                p: &Particles<D>,
+                each: &mut dyn FnMut(crate::Interaction<D>),
+            ) -> Result<(), crate::InputError> {
+                let ($($name,)+) = self;
+                $($name.interactions(p, each)?;)+
+                Ok(())
+            }
+            #[allow(non_snake_case)]
             fn check_consistency(&self, p: &Particles<D>) -> Result<(), crate::InputError> {
                 let ($($name,)+) = self;
                 $($name.check_consistency(p)?;)+
@@ -251,6 +274,13 @@ impl<D: Dim, S: ForceStage<D> + ?Sized> ForceStage<D> for Box<S> {
     }
     fn force_magnitude_sum(&self) -> Result<f64, crate::InputError> {
         (**self).force_magnitude_sum()
+    }
+    fn interactions(
+        &self,
+        p: &Particles<D>,
+        each: &mut dyn FnMut(crate::Interaction<D>),
+    ) -> Result<(), crate::InputError> {
+        (**self).interactions(p, each)
     }
     fn check_consistency(&self, p: &Particles<D>) -> Result<(), crate::InputError> {
         (**self).check_consistency(p)

@@ -106,7 +106,7 @@ pub use particles::{Fixity, ParticleDesc, Particles};
 pub use periodic::{Period, Periodic};
 pub use renumber::Renumbering;
 pub use spring::{AnchorSpring, AnchorSprings};
-pub use stage::{ForceBuffers, ForceStage, StageContext, StageEnergy};
+pub use stage::{ForceBuffers, ForceStage, MotionContext, StageContext, StageEnergy};
 pub use timestep::{critical_time_step, TimeStep, DEFAULT_SAFETY};
 pub use world::{Simulation, UnbalancedForce, World, WorldConfig};
 

@@ -74,6 +74,20 @@ pub struct StageContext<'a, D: Dim> {
     pub zero_forces: bool,
 }
 
+/// What a stage sees after the law of motion has moved the bodies
+/// ([`ForceStage::after_motion`]).
+#[derive(Copy, Clone, Debug)]
+pub struct MotionContext<'a, D: Dim> {
+    /// The particles at t + dt (velocities at t + dt/2 with leapfrog).
+    pub particles: &'a Particles<D>,
+    /// The step just taken (s).
+    pub dt: f64,
+    /// Steps taken, this one included.
+    pub step: u64,
+    /// Time (s) after the step.
+    pub time: f64,
+}
+
 /// The energy account of a stage (J; 2D: per unit thickness).
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -113,6 +127,29 @@ pub trait ForceStage<D: Dim> {
     /// structures first (hence `&mut`), but must not change the forces it will produce.
     fn add_stiffness(&mut self, particles: &Particles<D>, translational: &mut [f64], rotational: &mut [f64]) {
         let _ = (particles, translational, rotational);
+    }
+
+    /// Called once a step, after the bodies have moved, before the next evaluation: for what
+    /// follows the motion (a field whose domains changed with it, a record of the bodies'
+    /// paths). The default does nothing.
+    fn after_motion(&mut self, ctx: &MotionContext<'_, D>) -> Result<(), StepError> {
+        let _ = ctx;
+        Ok(())
+    }
+
+    /// Advances the stage's own field (fluid pressures, temperatures) by `dt` with the bodies
+    /// held where they are ([`crate::Simulation::advance_fields`]: steady flow on a frozen
+    /// geometry). The default, for a stage without a field, does nothing.
+    fn advance_field(&mut self, particles: &Particles<D>, dt: f64) -> Result<(), StepError> {
+        let _ = (particles, dt);
+        Ok(())
+    }
+
+    /// The largest stable time step of the stage's field (s), or `None` without a field (the
+    /// default).
+    fn field_time_step(&self, particles: &Particles<D>) -> Option<f64> {
+        let _ = particles;
+        None
     }
 
     /// The stage's energy account.
@@ -206,6 +243,23 @@ macro_rules! tuple_stage {
                 self.0.zeroes_forces()
             }
             #[allow(non_snake_case)]
+            fn after_motion(&mut self, ctx: &MotionContext<'_, D>) -> Result<(), StepError> {
+                let ($($name,)+) = self;
+                $($name.after_motion(ctx)?;)+
+                Ok(())
+            }
+            #[allow(non_snake_case)]
+            fn advance_field(&mut self, p: &Particles<D>, dt: f64) -> Result<(), StepError> {
+                let ($($name,)+) = self;
+                $($name.advance_field(p, dt)?;)+
+                Ok(())
+            }
+            #[allow(non_snake_case)]
+            fn field_time_step(&self, p: &Particles<D>) -> Option<f64> {
+                let ($($name,)+) = self;
+                [$($name.field_time_step(p)),+].into_iter().flatten().reduce(f64::min)
+            }
+            #[allow(non_snake_case)]
             fn add_stiffness(&mut self, p: &Particles<D>, kt: &mut [f64], kr: &mut [f64]) {
                 let ($($name,)+) = self;
                 $($name.add_stiffness(p, kt, kr);)+
@@ -265,6 +319,15 @@ impl<D: Dim, S: ForceStage<D> + ?Sized> ForceStage<D> for Box<S> {
     }
     fn add_stiffness(&mut self, p: &Particles<D>, kt: &mut [f64], kr: &mut [f64]) {
         (**self).add_stiffness(p, kt, kr)
+    }
+    fn after_motion(&mut self, ctx: &MotionContext<'_, D>) -> Result<(), StepError> {
+        (**self).after_motion(ctx)
+    }
+    fn advance_field(&mut self, p: &Particles<D>, dt: f64) -> Result<(), StepError> {
+        (**self).advance_field(p, dt)
+    }
+    fn field_time_step(&self, p: &Particles<D>) -> Option<f64> {
+        (**self).field_time_step(p)
     }
     fn energy(&self) -> StageEnergy {
         (**self).energy()

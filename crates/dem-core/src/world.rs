@@ -10,7 +10,7 @@ use crate::lanes::Isa;
 use crate::particles::{Fixity, ParticleDesc, Particles};
 use crate::periodic::Periodic;
 use crate::renumber::Renumbering;
-use crate::stage::{ForceBuffers, ForceStage, StageContext, StageEnergy};
+use crate::stage::{ForceBuffers, ForceStage, MotionContext, StageContext, StageEnergy};
 use crate::timestep::{critical_time_step, TimeStep, DEFAULT_SAFETY};
 use std::ops::Range;
 
@@ -815,13 +815,26 @@ impl<D: Dim> World<D> {
                 self.compute_forces(stages)?;
                 let sums = self.pass(Pass::VerletFinish)?;
                 self.book(&sums, stages)?;
-                return Ok(());
+                return self.after_motion(stages, self.step, self.time);
             }
         };
         self.book(&sums, stages)?;
+        self.after_motion(stages, self.step + 1, self.time + self.dt)?;
         self.time += self.dt;
         self.step += 1;
         Ok(())
+    }
+
+    /// The stages' hook after the motion, with the step count and time of the state once this
+    /// step is counted.
+    fn after_motion<S: ForceStage<D>>(&mut self, stages: &mut S, step: u64, time: f64) -> Result<(), StepError> {
+        let ctx = MotionContext {
+            particles: &self.particles,
+            dt: self.dt,
+            step,
+            time,
+        };
+        stages.after_motion(&ctx)
     }
 
     fn previous_len_mismatch(&self) -> bool {
@@ -1046,6 +1059,21 @@ impl<D: Dim, S: ForceStage<D>> Simulation<D, S> {
     /// The unbalanced-force monitor ([`World::unbalanced_force_ratio`]).
     pub fn unbalanced_force_ratio(&self) -> Result<UnbalancedForce, InputError> {
         self.world.unbalanced_force_ratio(&self.stages)
+    }
+
+    /// Advances the stages' fields ([`ForceStage::advance_field`]) by `steps` steps of `dt`
+    /// with the bodies held where they are, as for steady flow on a frozen geometry; the
+    /// mechanical state, time and step count are left as they are. Refused when `dt` is not
+    /// positive or exceeds a stage's stable field step ([`ForceStage::field_time_step`]).
+    pub fn advance_fields(&mut self, steps: u64, dt: f64) -> Result<(), StepError> {
+        positive("field time step", dt)?;
+        if let Some(limit) = self.stages.field_time_step(&self.world.particles).filter(|&l| dt > l) {
+            return Err(InputError::TimeStepAboveEstimate { dt, estimate: limit }.into());
+        }
+        for _ in 0..steps {
+            self.stages.advance_field(&self.world.particles, dt)?;
+        }
+        Ok(())
     }
 
     /// The stages' named energy terms now ([`ForceStage::energy_terms`]), whose sums by kind

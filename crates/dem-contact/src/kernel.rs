@@ -2,7 +2,7 @@
 //! its two particles, on one thread or on many, in vector lanes or pair by pair, with the same
 //! bits.
 //!
-//! The particles are cut into shards of consecutive indices ([`crate::shards`]); how many
+//! The particles are cut into shards of consecutive indices ([`dem_core::shards`]); how many
 //! depends on the number of particles only ([`Shards::count_for`]), never on the number of
 //! threads. Pairs are sorted by their first particle, so each shard owns a run of pairs. Two
 //! phases:
@@ -37,12 +37,12 @@
 
 use crate::law::{ContactInput, ContactLanes, ContactLaw, ContactOutput};
 use crate::pairs::PairTable;
-use crate::shards::Shards;
 use crate::stage::ContactSettings;
 use crate::table::ContactTable;
 #[cfg(target_arch = "x86_64")]
 use dem_core::lanes::{Avx2, Avx512};
 use dem_core::lanes::{F64s, Isa, Lanes, Mask, Simd, LANES};
+use dem_core::shards::Shards;
 use dem_core::{
     AngularLanes, Body, BusyWait, Dim, ForceBuffers, Particles, Periodic, StageEnergy, StepError, Vector, VectorLanes,
 };
@@ -687,7 +687,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let mut of = &mut out.force[..];
         let mut om = &mut out.moment[..];
         (0..shards.count()).map(move |b| {
-            let np = shards.pair_start[b + 1] - shards.pair_start[b];
+            let np = shards.item_start[b + 1] - shards.item_start[b];
             let nc = shards.crossing_start[b + 1] - shards.crossing_start[b];
             let nn = of.len().min(size);
             let (p, rest) = pairs.split_at(np);

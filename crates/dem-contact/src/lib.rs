@@ -42,7 +42,6 @@ mod linear;
 pub mod measure;
 pub mod packing;
 mod pairs;
-mod shards;
 mod stage;
 mod table;
 mod wall;

@@ -13,11 +13,11 @@ use crate::filter::{AllPairs, PairFilter};
 use crate::kernel::{Deferred, PairKernel};
 use crate::law::ContactLaw;
 use crate::pairs::PairTable;
-use crate::shards::Shards;
 use crate::table::ContactTable;
 use crate::wall::WallDim;
 use crate::wall_pairs::{add_wall_terms, WallPass, WallTerm};
 use dem_core::grid::CellGrid;
+use dem_core::shards::Shards;
 use dem_core::{
     positive, ForceBuffers, ForceStage, InputError, Interaction, Particles, Periodic, Renumbering, StageContext,
     StageEnergy, StepError, Vector,
@@ -524,7 +524,9 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
         self.energy.strain = 0.0;
         let build = (self.list.rebuilds, p.len());
         if self.shards.built_for != Some(build) {
-            self.shards.build(&self.particle_contacts.pairs, p.len(), build.0);
+            let pairs = &self.particle_contacts.pairs;
+            self.shards
+                .build(pairs.len(), |k| [pairs[k].0, pairs[k].1], p.len(), build)?;
         }
         let kernel = PairKernel {
             law: &self.law,

@@ -88,6 +88,7 @@ pub mod lanes;
 mod particles;
 pub mod periodic;
 mod renumber;
+pub mod shards;
 mod spring;
 mod stage;
 mod timestep;

@@ -35,6 +35,7 @@ impl<D: Dim> ContactLaw<D> for RecordingSpring {
         let f = p.k * c.overlap;
         ContactOutput {
             force: c.normal * f,
+            moment: D::Angular::ZERO,
             normal_force: f,
             strain_energy: 0.5 * f * c.overlap,
             friction_dissipated: 0.0,
@@ -46,6 +47,7 @@ impl<D: Dim> ContactLaw<D> for RecordingSpring {
         Stiffness {
             normal: p.k,
             shear: 0.0,
+            rolling: 0.0,
         }
     }
 }

@@ -184,6 +184,7 @@ impl<D: Dim> ContactLaw<D> for HertzMindlin {
         };
         ContactOutput {
             force: c.normal * fn_total + state.force,
+            moment: D::Angular::ZERO,
             normal_force: fn_total,
             strain_energy: 0.4 * spring * c.overlap + shear_energy,
             friction_dissipated,
@@ -205,6 +206,7 @@ impl<D: Dim> ContactLaw<D> for HertzMindlin {
         Stiffness {
             normal: 2.0 * p.effective_young * a,
             shear: 8.0 * p.effective_shear * a,
+            rolling: 0.0,
         }
     }
 }

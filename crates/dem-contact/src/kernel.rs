@@ -392,9 +392,13 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let lever_i = r[i] - 0.5 * overlap;
         let lever_j = r[j] - 0.5 * overlap;
         let mut rel = v[j] - v[i];
+        let mut relative_spin = D::Angular::ZERO;
         if self.rotation {
             // w_j x arm_j - w_i x arm_i = -(l_i w_i + l_j w_j) x n: one cross product.
             rel -= D::spin_velocity(w[i] * lever_i + w[j] * lever_j, normal);
+            if L::ROLLING {
+                relative_spin = w[j] - w[i];
+            }
         }
         let smaller = r[i].min(r[j]);
         if overlap > self.settings.max_overlap_fraction * smaller {
@@ -414,6 +418,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             normal,
             overlap,
             relative_velocity: rel,
+            relative_spin,
             effective_radius: r[i] * r[j] / reach,
             effective_mass: m[i] * m[j] / (m[i] + m[j]),
             dt: self.dt,
@@ -428,9 +433,14 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             book(energy, &res);
         }
         Ok(Some(if self.rotation {
-            // arm x F for both arms from the one product n x F.
+            // arm x F for both arms from the one product n x F, and the law's couple.
             let nf = D::cross(normal, res.force);
-            (res.force, nf * lever_i, nf * -lever_j)
+            let (on_i, on_j) = (nf * lever_i, nf * -lever_j);
+            if L::ROLLING {
+                (res.force, on_i + res.moment, on_j + res.moment)
+            } else {
+                (res.force, on_i, on_j)
+            }
         } else {
             (res.force, D::Angular::ZERO, D::Angular::ZERO)
         }))
@@ -489,10 +499,14 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let half = t.splat(0.5);
         let lever = (ri - half * overlap, rj - half * overlap);
         let mut rel = VectorLanes::<D, T>::gather(v, j) - VectorLanes::<D, T>::gather(v, i);
+        let mut relative_spin = AngularLanes::<D, T>::splat(t, D::Angular::ZERO);
         if self.rotation {
             let w = p.angular_velocity();
             let (wi, wj) = (AngularLanes::<D, T>::gather(w, i), AngularLanes::<D, T>::gather(w, j));
             rel = rel - D::spin_velocity_lanes(wi * lever.0 + wj * lever.1, normal);
+            if L::ROLLING {
+                relative_spin = wj - wi;
+            }
         }
         let (mi, mj) = (F64s::gather(m, i), F64s::gather(m, j));
         PairGeometry {
@@ -501,6 +515,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 normal,
                 overlap,
                 relative_velocity: rel,
+                relative_spin,
                 effective_radius: ri * rj / reach,
                 effective_mass: mi * mj / (mi + mj),
                 dt: self.dt,
@@ -554,10 +569,16 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 copies.insert(std::array::from_fn(|l| c.state[start + lane(l)]))
             };
             let out = self.law.force_lanes(&params, &g.input, state);
-            // The moments arm x F on both particles from the one product n x F.
+            // The moments arm x F on both particles from the one product n x F, and the law's
+            // couple.
             let (on_i, on_j) = if self.rotation {
                 let nf = D::cross_lanes(g.input.normal, out.force);
-                ((nf * g.lever.0).to_lanes(), (nf * -g.lever.1).to_lanes())
+                let (on_i, on_j) = (nf * g.lever.0, nf * -g.lever.1);
+                if L::ROLLING {
+                    ((on_i + out.moment).to_lanes(), (on_j + out.moment).to_lanes())
+                } else {
+                    (on_i.to_lanes(), on_j.to_lanes())
+                }
             } else {
                 ([D::Angular::ZERO; LANES], [D::Angular::ZERO; LANES])
             };

@@ -8,7 +8,7 @@
 //! into [`crate::ContactStage`] unchanged.
 
 use dem_core::lanes::{F64s, Lanes, Simd, LANES};
-use dem_core::{Dim, Vector, VectorLanes};
+use dem_core::{AngularLanes, Dim, Vector, VectorLanes};
 use std::fmt::Debug;
 
 /// Geometry and kinematics of one contact. Body 1 is the first particle of the pair (or the
@@ -21,6 +21,9 @@ pub struct ContactInput<D: Dim> {
     pub overlap: f64,
     /// Velocity of body 2 relative to body 1 at the contact point (m/s), rotation included.
     pub relative_velocity: D::Vector,
+    /// Angular velocity of body 2 relative to body 1 (rad/s): filled for laws that read it
+    /// ([`ContactLaw::ROLLING`]) in scenes with rotation, zero otherwise.
+    pub relative_spin: D::Angular,
     /// Effective radius r1 r2 / (r1 + r2) (m); the particle's radius against a wall.
     pub effective_radius: f64,
     /// Effective mass m1 m2 / (m1 + m2) (kg); the particle's mass against a wall.
@@ -38,6 +41,8 @@ pub struct ContactLanes<D: Dim, T: Simd> {
     pub overlap: F64s<T>,
     /// Relative velocities at the contact points (m/s).
     pub relative_velocity: VectorLanes<D, T>,
+    /// Relative angular velocities (rad/s), as [`ContactInput::relative_spin`].
+    pub relative_spin: AngularLanes<D, T>,
     /// Effective radii (m).
     pub effective_radius: F64s<T>,
     /// Effective masses (kg).
@@ -53,12 +58,14 @@ impl<D: Dim, T: Simd> ContactLanes<D, T> {
     #[inline(always)]
     pub fn inputs(&self) -> [ContactInput<D>; LANES] {
         let (normal, relative_velocity) = (self.normal.to_lanes(), self.relative_velocity.to_lanes());
+        let relative_spin = self.relative_spin.to_lanes();
         let (overlap, effective_radius) = (self.overlap.to_array(), self.effective_radius.to_array());
         let effective_mass = self.effective_mass.to_array();
         std::array::from_fn(|l| ContactInput {
             normal: normal[l],
             overlap: overlap[l],
             relative_velocity: relative_velocity[l],
+            relative_spin: relative_spin[l],
             effective_radius: effective_radius[l],
             effective_mass: effective_mass[l],
             dt: self.dt,
@@ -71,6 +78,8 @@ impl<D: Dim, T: Simd> ContactLanes<D, T> {
 pub struct OutputLanes<D: Dim, T: Simd> {
     /// Forces on body 2 (N).
     pub force: VectorLanes<D, T>,
+    /// Couples on body 2 (N m), as [`ContactOutput::moment`].
+    pub moment: AngularLanes<D, T>,
     /// Normal force magnitudes (N).
     pub normal_force: F64s<T>,
     /// Stored elastic energies (J).
@@ -87,6 +96,7 @@ impl<D: Dim, T: Simd> OutputLanes<D, T> {
     pub fn from_outputs(t: T, out: &[ContactOutput<D>; LANES]) -> Self {
         Self {
             force: Lanes::from_lanes(t, &std::array::from_fn(|l| out[l].force)),
+            moment: Lanes::from_lanes(t, &std::array::from_fn(|l| out[l].moment)),
             normal_force: t.from_fn(|l| out[l].normal_force),
             strain_energy: t.from_fn(|l| out[l].strain_energy),
             friction_dissipated: t.from_fn(|l| out[l].friction_dissipated),
@@ -95,13 +105,16 @@ impl<D: Dim, T: Simd> OutputLanes<D, T> {
     }
 }
 
-/// Normal and shear stiffness of a contact (N/m), for the time step.
+/// Stiffness of a contact, for the time step.
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
 pub struct Stiffness {
-    /// Normal stiffness (tangent, for non-linear laws).
+    /// Normal stiffness (N/m; tangent, for non-linear laws).
     pub normal: f64,
-    /// Shear stiffness.
+    /// Shear stiffness (N/m).
     pub shear: f64,
+    /// Rotational stiffness of the law's own couple (N m/rad; rolling resistance), on each
+    /// body, beside the shear's k_s arm^2; 0 for laws without one.
+    pub rolling: f64,
 }
 
 /// What a law returns for one contact.
@@ -109,6 +122,9 @@ pub struct Stiffness {
 pub struct ContactOutput<D: Dim> {
     /// Force on body 2 (N); body 1 receives its opposite.
     pub force: D::Vector,
+    /// A couple on body 2 besides the moment of the force (N m; rolling resistance), body 1
+    /// receiving its opposite: read only from laws with [`ContactLaw::ROLLING`].
+    pub moment: D::Angular,
     /// Magnitude of the normal force (N), >= 0 for laws without tension.
     pub normal_force: f64,
     /// Elastic energy stored in the contact now (J).
@@ -128,6 +144,10 @@ pub trait ContactLaw<D: Dim>: Send + Sync {
     type Params: Copy + Debug + Send + Sync;
     /// Per-contact history (e.g. the shear force). `Default` is the state of a new contact.
     type State: Copy + Debug + Default + PartialEq + Send + Sync;
+
+    /// Whether the law reads the relative spin and returns a couple (rolling resistance):
+    /// false (the default) lets the kernel skip both.
+    const ROLLING: bool = false;
 
     /// Updates `state` and returns the contact force for one step.
     fn force(&self, params: &Self::Params, input: &ContactInput<D>, state: &mut Self::State) -> ContactOutput<D>;

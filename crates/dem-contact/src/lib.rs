@@ -6,7 +6,8 @@
 //! * Geometry: disc-disc and sphere-sphere, particle-wall for lines, segments and polygons
 //!   (2D), planes, triangles and meshes (3D) ([`Wall2`], [`Wall3`]).
 //! * Laws: the [`ContactLaw`] trait with a per-contact `State`; [`LinearLaw`] (Cundall & Strack
-//!   1979, PFC's linear model) and [`HertzMindlin`]. Walls use the same law as particles.
+//!   1979, PFC's linear model), [`RollingLinearLaw`] (PFC's rrlinear) and [`HertzMindlin`].
+//!   Walls use the same law as particles.
 //! * The contact table ([`ContactTable`]) keeps states contiguous and sorted by pair, and
 //!   carries them over between neighbour-list builds.
 //! * The kernel (`kernel` module) evaluates the pairs by shards of particles, on rayon's
@@ -42,6 +43,7 @@ mod linear;
 pub mod measure;
 pub mod packing;
 mod pairs;
+mod rolling;
 mod stage;
 mod table;
 mod wall;
@@ -57,6 +59,7 @@ pub use law::{
 };
 pub use linear::{LinearLaw, LinearParams, ShearForce};
 pub use pairs::PairTable;
+pub use rolling::{RollingLinearLaw, RollingParams, RollingState};
 pub use stage::{ContactSettings, ContactStage, TouchingPairs};
 pub use table::{ContactTable, ForceRecord};
 pub use wall::{wall_distance, Wall2, Wall3, WallDim};

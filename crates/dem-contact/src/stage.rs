@@ -612,7 +612,7 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
                 .stiffness(self.params.get(mat[i], mat[j]), overlap, r[i] * r[j] / reach);
             for (a, arm) in [(i, r[i]), (j, r[j])] {
                 kt[a] += k.normal + k.shear;
-                kr[a] += k.shear * arm * arm;
+                kr[a] += k.shear * arm * arm + k.rolling;
             }
         }
         for &(w, i) in &self.wall_contacts.pairs {
@@ -626,7 +626,7 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
                         .law
                         .stiffness(self.params.get(self.walls[w].material(), mat[i]), r[i] - d, r[i]);
                     kt[i] += k.normal + k.shear;
-                    kr[i] += k.shear * r[i] * r[i];
+                    kr[i] += k.shear * r[i] * r[i] + k.rolling;
                 }
             }
         }
@@ -636,7 +636,7 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
             if kt[i] == 0.0 && r[i] > 0.0 {
                 let k = self.law.stiffness(self.params.get(mat[i], mat[i]), 0.0, 0.5 * r[i]);
                 kt[i] += k.normal + k.shear;
-                kr[i] += k.shear * r[i] * r[i];
+                kr[i] += k.shear * r[i] * r[i] + k.rolling;
             }
         }
     }

@@ -68,8 +68,12 @@ impl<D: WallDim, L: ContactLaw<D>> WallPass<'_, D, L> {
                 D::Vector::ZERO
             };
             let mut rel = v[i] - wall_velocity;
+            let mut relative_spin = D::Angular::ZERO;
             if ctx.rotation {
                 rel += D::spin_velocity(w[i], arm);
+                if L::ROLLING {
+                    relative_spin = w[i] - wall.angular_velocity();
+                }
             }
             if overlap > frac * r[i] {
                 let approach = -rel.dot(normal);
@@ -88,6 +92,7 @@ impl<D: WallDim, L: ContactLaw<D>> WallPass<'_, D, L> {
                 normal,
                 overlap,
                 relative_velocity: rel,
+                relative_spin,
                 effective_radius: r[i],
                 effective_mass: m[i],
                 dt: ctx.dt,
@@ -130,12 +135,20 @@ pub(crate) fn add_wall_terms<D: WallDim>(
         };
         let (wall, i, f) = (&mut walls[wi as usize], i as usize, output.force);
         out.force[i] += f;
+        // The law's own couple (rolling resistance), from laws that have one.
+        let couple = (output.moment != D::Angular::ZERO).then_some(output.moment);
         if rotation {
             out.moment[i] += D::cross(*arm, f);
+            if let Some(c) = couple {
+                out.moment[i] += c;
+            }
         }
         let pivot = wall.pivot();
         wall.force -= f;
         wall.moment -= D::cross(x[i] + *arm - pivot, f);
+        if let Some(c) = couple {
+            wall.moment -= c;
+        }
         wall.normal_stiffness += servo.0;
         wall.normal_damping += servo.1;
         if track {

@@ -1,4 +1,4 @@
-//! Biaxial (2D confined compression) test of a granular packing (`dem_contact::lab`): random
+//! Biaxial (2D confined compression) test of a granular packing (`dem_lab`): random
 //! placement, radius expansion to porosity 0.16, isotropic consolidation to 100 kPa by servo
 //! walls, then shearing at an axial strain rate of 0.025 /s to 10% with the side walls' servos
 //! holding the confinement. Prints the stress-strain and volumetric-strain record and the peak
@@ -10,10 +10,10 @@
 //!
 //! `cargo run --release --example biaxial -- [--out DIR]`
 
-use dem::contact::lab::{Biaxial, BiaxialSpec, BiaxialState};
-use dem::contact::packing::UniformRadii;
 use dem::core::verify::Verdict;
 use dem::core::History;
+use dem::lab::packing::UniformRadii;
+use dem::lab::{Biaxial, BiaxialSpec, BiaxialState};
 use dem_cli::{out_dir_from_args, Finish};
 use std::time::Instant;
 

@@ -1,4 +1,4 @@
-//! The lecture's granular hopper and a Beverloo study (`dem_contact::lab::Silo`).
+//! The lecture's granular hopper and a Beverloo study (`dem_lab::Silo`).
 //!
 //! Part 1, the lecture's figure: 200 discs, Kn = Ks = 1e8 N/m, mu = 2.5. The geometry as read
 //! from the figure's dimensions: a bin 0.5 m wide with vertical walls 0.3 m high, over a
@@ -19,11 +19,11 @@
 //! `cargo run --release --example hopper -- [--seed N] [--out DIR]` (`--seed`: the silos'
 //! placement, default 11)
 
-use dem::contact::analytic::beverloo_fit;
-use dem::contact::lab::{Silo, SiloSpec};
-use dem::contact::packing::UniformRadii;
 use dem::core::verify::{linear_fit, Verdict};
 use dem::core::History;
+use dem::lab::beverloo_fit;
+use dem::lab::packing::UniformRadii;
+use dem::lab::{Silo, SiloSpec};
 use dem_cli::{out_dir_from_args, parsed_flag, Finish};
 use std::path::Path;
 use std::time::Instant;

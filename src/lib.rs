@@ -50,6 +50,7 @@ pub use dem_core::{
     Dim, Fixity, ForceStage, InputError, Integrator, ParticleDesc, Simulation, StepError, TimeStep, World, WorldConfig,
     D2, D3,
 };
+pub use dem_lab as lab;
 
 /// The names most scenes use.
 pub mod prelude {

@@ -7,8 +7,8 @@
 //! to the same rule. Two worlds stepped side by side in one pool keep their bits too.
 #![cfg(all(feature = "parallel", feature = "serde"))]
 
-use dem::contact::packing::{random_placement, BoxRegion, UniformRadii};
 use dem::contact::{ContactInput, ContactOutput, Stiffness};
+use dem::lab::packing::{random_placement, BoxRegion, UniformRadii};
 use dem::parallel::with_threads;
 use dem::prelude::*;
 

@@ -91,7 +91,7 @@ fn a_disc_stops_after_the_predicted_distance() {
 /// one: spheres poured into a box, where pairs roll on each other.
 #[test]
 fn rolling_resistance_in_lanes_equals_pair_by_pair() {
-    use dem::contact::packing::{random_placement, BoxRegion, UniformRadii};
+    use dem::lab::packing::{random_placement, BoxRegion, UniformRadii};
     let run = |lanes: bool| {
         let mut world = World::new(WorldConfig::<D3> {
             gravity: DVec3::new(0.0, 0.0, -9.81),

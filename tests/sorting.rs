@@ -3,7 +3,7 @@
 //! around where the pair's order reversed), and the run goes on as the unsorted twin's, to
 //! rounding. Anchor springs follow too, and a renumbering of the wrong length is refused.
 
-use dem::contact::packing::{random_placement, BoxRegion, UniformRadii};
+use dem::lab::packing::{random_placement, BoxRegion, UniformRadii};
 use dem::prelude::*;
 
 type Sim = Simulation<D3, ContactStage<D3, LinearLaw>>;

@@ -2,22 +2,6 @@
 
 use std::f64::consts::PI;
 
-/// Beverloo's law for the discharge rate of a 2D silo (Beverloo et al. 1961; for discs, Janda
-/// et al. 2012): W = C rho_b sqrt(g) (D - k d)^(3/2), mass per unit time and thickness, with
-/// outlet width D, grain diameter d and bulk density rho_b. Fits C and k to measured rates by
-/// linear least squares on W^(2/3) = (C rho_b sqrt(g))^(2/3) (D - k d). Returns (C, k), or
-/// None with fewer than two distinct outlets.
-pub fn beverloo_fit(outlets: &[f64], rates: &[f64], d: f64, bulk_density: f64, g: f64) -> Option<(f64, f64)> {
-    let points: Vec<(f64, f64)> = outlets
-        .iter()
-        .zip(rates)
-        .map(|(&o, &w)| (o, w.powf(2.0 / 3.0)))
-        .collect();
-    let (slope, intercept) = dem_core::verify::linear_fit(&points)?;
-    let c = slope.powf(1.5) / (bulk_density * g.sqrt());
-    Some((c, -intercept / (slope * d)))
-}
-
 /// Force in a chain of `springs` equal linear springs of stiffness `k` in series, shortened by
 /// `shortening` in all: k * shortening / springs.
 pub fn series_chain_force(k: f64, springs: usize, shortening: f64) -> f64 {
@@ -177,19 +161,6 @@ mod tests {
         let (t, d) = hertz_impact(1.0, 1.0, 1.0, 1.0);
         assert!((t / d - 2.0 * sum).abs() < 1e-6, "{} vs {}", t / d, 2.0 * sum);
         assert!((t / d - 2.9432).abs() < 1e-4);
-    }
-
-    #[test]
-    fn beverloo_fit_recovers_its_constants() {
-        let (c, k, d, rho, g): (f64, f64, f64, f64, f64) = (0.9, 1.4, 0.01, 2000.0, 9.81);
-        let outlets = [0.05, 0.07, 0.09, 0.12];
-        let rates: Vec<f64> = outlets
-            .iter()
-            .map(|&o: &f64| c * rho * g.sqrt() * (o - k * d).powf(1.5))
-            .collect();
-        let (cf, kf) = beverloo_fit(&outlets, &rates, d, rho, g).unwrap();
-        assert!((cf - c).abs() < 1e-12 && (kf - k).abs() < 1e-12, "{cf} {kf}");
-        assert_eq!(beverloo_fit(&[0.1], &[1.0], d, rho, g), None);
     }
 
     #[test]

@@ -4,21 +4,26 @@
 //! holding the confinement. Prints the stress-strain and volumetric-strain record and the peak
 //! and residual friction angles; writes CSV and PNG curves and the final state as VTK to --out.
 //!
-//! Checks (the JSON line): the side walls hold the confining stress within 2%; the contacts'
-//! average stress equals the platens' stress within 5% (quasi-static shearing); the friction
-//! angles lie in the range reported for frictional discs (mu = 0.5).
+//! Checks (the JSON line), set from the spread over the seeds 1 to 5 (2026-12-18: peak
+//! friction angle 25.1-30.7 deg, residual 15.3-20.8 deg, confinement held within 0.72-1.03%,
+//! contacts against platens within 0.94-3.16%) with a margin: the side walls hold the confining
+//! stress within 1.5%; the contacts' average stress equals the platens' within 4%
+//! (quasi-static shearing); the peak friction angle lies in 22-34 deg and the residual in
+//! 13-23 deg, below the peak (discs with mu = 0.5).
 //!
-//! `cargo run --release --example biaxial -- [--out DIR]`
+//! `cargo run --release --example biaxial -- [--seed N] [--out DIR]` (`--seed`: the random
+//! placement's, default 1)
 
 use dem::core::verify::Verdict;
 use dem::core::History;
 use dem::lab::packing::UniformRadii;
 use dem::lab::{Biaxial, BiaxialSpec, BiaxialState};
-use dem_cli::{out_dir_from_args, Finish};
+use dem_cli::{out_dir_from_args, parsed_flag, Finish};
 use std::time::Instant;
 
 fn main() {
     let out = out_dir_from_args().expect("create --out directory");
+    let seed: u64 = parsed_flag("seed", 1).expect("--seed N");
     let start = Instant::now();
     let spec = BiaxialSpec {
         width: 0.4,
@@ -31,7 +36,7 @@ fn main() {
         confining_stress: 1e5,
         porosity: 0.16,
         damping: 0.7,
-        seed: 1,
+        seed,
     };
     let mut test = Biaxial::prepare(spec).expect("sample prepared");
     let s0 = test.state().expect("forces recorded");
@@ -133,8 +138,12 @@ fn main() {
             .expect("write VTK");
         dem::vtk::write_walls(&dir.join("biaxial_walls.vtk"), &test.sim.stages, 0.6).expect("write VTK");
     }
-    let tolerance = 0.05;
-    let pass = confinement < 0.02 && agreement < tolerance && (10.0..40.0).contains(&peak) && residual < peak;
+    let tolerance = 0.04;
+    let pass = confinement < 0.015
+        && agreement < tolerance
+        && (22.0..34.0).contains(&peak)
+        && (13.0..23.0).contains(&residual)
+        && residual < peak;
     let verdict = Verdict {
         case: "biaxial".into(),
         max_rel_error: agreement,

@@ -12,9 +12,11 @@
 //! Part 2: flat-bottomed silos of 2400 discs (d = 10 mm, mu = 0.5) discharging through outlets
 //! of 6.5 to 12 diameters under gravity (at 5 diameters 2D discs clog intermittently: other
 //! seeds gave a fifth of the rate, so the smallest outlet sits above that regime); the steady rates fitted by Beverloo's law for 2D,
-//! W = C rho_b sqrt(g) (D - k d)^(3/2), with the constants C and k reported. Checks: the
-//! rate grows with the outlet, the law fits every rate within 10%, and C and k fall in the
-//! ranges reported for discs (C of order 1, k between 0 and 4; Janda et al. 2012).
+//! W = C rho_b sqrt(g) (D - k d)^(3/2), with the constants C and k reported. Checks, set from
+//! the spread over the seeds 11, 12 and 13 (2026-12-18: C = 1.028, 1.035, 0.975; k = 1.908,
+//! 1.947, 1.694; the law's largest misfit 3.35%, 0.96%, 1.95%) with a margin: the rate grows
+//! with the outlet, the law fits every rate within 5%, C lies in 0.9-1.1 and k in 1.4-2.2
+//! (for discs Janda et al. 2012 report C of order 1 and k between 1 and 3).
 //!
 //! `cargo run --release --example hopper -- [--seed N] [--out DIR]` (`--seed`: the silos'
 //! placement, default 11)
@@ -167,13 +169,13 @@ fn main() {
         .map(|(&o, &w)| ((c * rho_b * 9.81f64.sqrt() * (o - k * d).max(0.0).powf(1.5)) - w).abs() / w)
         .fold(0.0, f64::max);
     println!("largest misfit of the fitted law: {:.2}%", 100.0 * misfit);
-    let tolerance = 0.1;
+    let tolerance = 0.05;
     Verdict {
         case: "hopper".into(),
         max_rel_error: misfit,
         tolerance,
         wall_s: start.elapsed().as_secs_f64(),
-        pass: pass && misfit < tolerance && c > 0.3 && c < 3.0 && k > 0.0 && k < 4.0,
+        pass: pass && misfit < tolerance && (0.9..1.1).contains(&c) && (1.4..2.2).contains(&k),
     }
     .finish();
 }

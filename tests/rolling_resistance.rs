@@ -87,8 +87,8 @@ fn a_disc_stops_after_the_predicted_distance() {
     assert!((d - exact).abs() < 0.01 * exact, "{d} against {exact}");
 }
 
-/// The rolling couple in the pair kernel's vector lanes gives the bits of the pairs one by
-/// one: spheres poured into a box, where pairs roll on each other.
+/// A law with a couple runs pair by pair whether lanes are on or off, with the same bits:
+/// spheres poured into a box, where pairs roll on each other.
 #[test]
 fn rolling_resistance_in_lanes_equals_pair_by_pair() {
     use dem::lab::packing::{random_placement, BoxRegion, UniformRadii};

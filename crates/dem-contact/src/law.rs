@@ -8,7 +8,7 @@
 //! into [`crate::ContactStage`] unchanged.
 
 use dem_core::lanes::{F64s, Lanes, Simd, LANES};
-use dem_core::{AngularLanes, Dim, Vector, VectorLanes};
+use dem_core::{Dim, Vector, VectorLanes};
 use std::fmt::Debug;
 
 /// Geometry and kinematics of one contact. Body 1 is the first particle of the pair (or the
@@ -22,7 +22,8 @@ pub struct ContactInput<D: Dim> {
     /// Velocity of body 2 relative to body 1 at the contact point (m/s), rotation included.
     pub relative_velocity: D::Vector,
     /// Angular velocity of body 2 relative to body 1 (rad/s): filled for laws that read it
-    /// ([`ContactLaw::ROLLING`]) in scenes with rotation, zero otherwise.
+    /// ([`ContactLaw::ROLLING`], evaluated pair by pair) in scenes with rotation, zero
+    /// otherwise.
     pub relative_spin: D::Angular,
     /// Effective radius r1 r2 / (r1 + r2) (m); the particle's radius against a wall.
     pub effective_radius: f64,
@@ -41,8 +42,6 @@ pub struct ContactLanes<D: Dim, T: Simd> {
     pub overlap: F64s<T>,
     /// Relative velocities at the contact points (m/s).
     pub relative_velocity: VectorLanes<D, T>,
-    /// Relative angular velocities (rad/s), as [`ContactInput::relative_spin`].
-    pub relative_spin: AngularLanes<D, T>,
     /// Effective radii (m).
     pub effective_radius: F64s<T>,
     /// Effective masses (kg).
@@ -58,14 +57,13 @@ impl<D: Dim, T: Simd> ContactLanes<D, T> {
     #[inline(always)]
     pub fn inputs(&self) -> [ContactInput<D>; LANES] {
         let (normal, relative_velocity) = (self.normal.to_lanes(), self.relative_velocity.to_lanes());
-        let relative_spin = self.relative_spin.to_lanes();
         let (overlap, effective_radius) = (self.overlap.to_array(), self.effective_radius.to_array());
         let effective_mass = self.effective_mass.to_array();
         std::array::from_fn(|l| ContactInput {
             normal: normal[l],
             overlap: overlap[l],
             relative_velocity: relative_velocity[l],
-            relative_spin: relative_spin[l],
+            relative_spin: D::Angular::ZERO,
             effective_radius: effective_radius[l],
             effective_mass: effective_mass[l],
             dt: self.dt,
@@ -78,8 +76,6 @@ impl<D: Dim, T: Simd> ContactLanes<D, T> {
 pub struct OutputLanes<D: Dim, T: Simd> {
     /// Forces on body 2 (N).
     pub force: VectorLanes<D, T>,
-    /// Couples on body 2 (N m), as [`ContactOutput::moment`].
-    pub moment: AngularLanes<D, T>,
     /// Normal force magnitudes (N).
     pub normal_force: F64s<T>,
     /// Stored elastic energies (J).
@@ -96,7 +92,6 @@ impl<D: Dim, T: Simd> OutputLanes<D, T> {
     pub fn from_outputs(t: T, out: &[ContactOutput<D>; LANES]) -> Self {
         Self {
             force: Lanes::from_lanes(t, &std::array::from_fn(|l| out[l].force)),
-            moment: Lanes::from_lanes(t, &std::array::from_fn(|l| out[l].moment)),
             normal_force: t.from_fn(|l| out[l].normal_force),
             strain_energy: t.from_fn(|l| out[l].strain_energy),
             friction_dissipated: t.from_fn(|l| out[l].friction_dissipated),
@@ -146,7 +141,9 @@ pub trait ContactLaw<D: Dim>: Send + Sync {
     type State: Copy + Debug + Default + PartialEq + Send + Sync;
 
     /// Whether the law reads the relative spin and returns a couple (rolling resistance):
-    /// false (the default) lets the kernel skip both.
+    /// false (the default) lets the kernel skip both. Such a law has no lane form: the kernel
+    /// evaluates its pairs one by one (lane values carry neither the spin nor the couple, so
+    /// that laws without them pay nothing).
     const ROLLING: bool = false;
 
     /// Updates `state` and returns the contact force for one step.

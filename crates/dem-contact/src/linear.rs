@@ -15,7 +15,7 @@ use crate::law::{
 };
 use bytemuck::TransparentWrapper;
 use dem_core::lanes::{F64s, Lanes, Mask, Simd, LANES};
-use dem_core::{non_negative, positive, AngularLanes, Dim, InputError, Vector, VectorLanes};
+use dem_core::{non_negative, positive, Dim, InputError, Vector, VectorLanes};
 
 /// Parameters of the linear law for one material pair.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -262,7 +262,6 @@ fn linear_lanes<D: Dim, T: Simd>(
     let viscous = -fn_dashpot * vn * dt;
     OutputLanes {
         force: c.normal * fn_total + damped.select(spring_shear - vt * cs, spring_shear),
-        moment: AngularLanes::<D, T>::splat(t, D::Angular::ZERO),
         normal_force: fn_total,
         strain_energy: half * spring * c.overlap + half * spring_shear.norm_squared() / ks,
         friction_dissipated,
@@ -353,7 +352,6 @@ mod tests {
             normal: Lanes::from_lanes(t, &inputs.map(|c| c.normal)),
             overlap: t.from_fn(|l| inputs[l].overlap),
             relative_velocity: Lanes::from_lanes(t, &inputs.map(|c| c.relative_velocity)),
-            relative_spin: Lanes::from_lanes(t, &inputs.map(|c| c.relative_spin)),
             effective_radius: t.splat(0.5),
             effective_mass: t.from_fn(|l| inputs[l].effective_mass),
             dt: 1e-4,

@@ -245,14 +245,10 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let half = t.splat(0.5);
         let lever = (ri - half * overlap, rj - half * overlap);
         let mut rel = VectorLanes::<D, T>::gather(v, j) - VectorLanes::<D, T>::gather(v, i);
-        let mut relative_spin = AngularLanes::<D, T>::splat(t, D::Angular::ZERO);
         if self.rotation {
             let w = p.angular_velocity();
             let (wi, wj) = (AngularLanes::<D, T>::gather(w, i), AngularLanes::<D, T>::gather(w, j));
             rel = rel - D::spin_velocity_lanes(wi * lever.0 + wj * lever.1, normal);
-            if L::ROLLING {
-                relative_spin = wj - wi;
-            }
         }
         let (mi, mj) = (F64s::gather(m, i), F64s::gather(m, j));
         PairGeometry {
@@ -261,7 +257,6 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 normal,
                 overlap,
                 relative_velocity: rel,
-                relative_spin,
                 effective_radius: ri * rj / reach,
                 effective_mass: mi * mj / (mi + mj),
                 dt: self.dt,
@@ -315,16 +310,10 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 copies.insert(std::array::from_fn(|l| c.state[start + lane(l)]))
             };
             let out = self.law.force_lanes(&params, &g.input, state);
-            // The moments arm x F on both particles from the one product n x F, and the law's
-            // couple.
+            // The moments arm x F on both particles from the one product n x F.
             let (on_i, on_j) = if self.rotation {
                 let nf = D::cross_lanes(g.input.normal, out.force);
-                let (on_i, on_j) = (nf * g.lever.0, nf * -g.lever.1);
-                if L::ROLLING {
-                    ((on_i + out.moment).to_lanes(), (on_j + out.moment).to_lanes())
-                } else {
-                    (on_i.to_lanes(), on_j.to_lanes())
-                }
+                ((nf * g.lever.0).to_lanes(), (nf * -g.lever.1).to_lanes())
             } else {
                 ([D::Angular::ZERO; LANES], [D::Angular::ZERO; LANES])
             };
@@ -417,13 +406,15 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     }
 
     /// Phase 1 for one shard (with `zero`, its sums start from zero): in lanes when the
-    /// kernel has the token, else pair by pair.
+    /// kernel has the token and the law has no couple of its own, else pair by pair.
     fn shard_pairs<const PERIODIC: bool, const TRACK: bool>(
         &self,
         c: &mut ShardColumns<'_, D, L::State>,
         zero: bool,
     ) -> Result<StageEnergy, StepError> {
-        match self.simd {
+        // A law with a couple of its own has no lane form ([`ContactLaw::ROLLING`]).
+        let simd = if L::ROLLING { None } else { self.simd };
+        match simd {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: the token exists only when the CPU has AVX-512F and VL.
             Some(Isa::Avx512(t)) => unsafe { self.shard_lanes_avx512::<PERIODIC, TRACK>(t, c, zero) },

@@ -10,7 +10,16 @@
 //!    [`Integrator`] moves the particles;
 //! 4. guard: a non-finite state or energy growth beyond the ledger's tolerance stops the run
 //!    with a [`StepError`] that names the step, the particle and a time step to use;
-//! 5. monitors: the energy ledger is booked; the unbalanced-force ratio is read on demand.
+//! 5. monitors: the energy ledger is booked (with the stages' named terms,
+//!    [`ForceStage::energy_terms`]); the unbalanced-force ratio is read on demand;
+//! 6. after the motion: every stage's hook ([`ForceStage::after_motion`]) sees the bodies at
+//!    t + dt. A stage's own field can also be advanced alone, the bodies frozen
+//!    ([`Simulation::advance_fields`]).
+//!
+//! Bodies are discs or spheres, or point bodies without a round shape (radius 0: a block's
+//! centroid, a gridpoint) that the contact stage passes over. Stages whose interactions join
+//! several bodies sum their terms with the same bits on any thread count through
+//! [`shards`].
 //!
 //! ## Units and sign conventions (stated once, for the whole workspace)
 //!

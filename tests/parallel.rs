@@ -7,6 +7,9 @@
 //! to the same rule. Two worlds stepped side by side in one pool keep their bits too.
 #![cfg(all(feature = "parallel", feature = "serde"))]
 
+#[path = "common/random.rs"]
+mod random;
+
 use dem::contact::{ContactInput, ContactOutput, Stiffness};
 use dem::lab::packing::{random_placement, BoxRegion, UniformRadii};
 use dem::parallel::with_threads;
@@ -40,13 +43,7 @@ fn scene<D: WallDim>(count: usize, side: f64, way: Way) -> Simulation<D, Contact
     let region = BoxRegion::<D>::new(lo, hi).unwrap();
     let radii = UniformRadii::new(0.2, 0.3).unwrap();
     let placed = random_placement::<D, _>(&region, radii, count, 0.0, 11, 1000).unwrap();
-    let mut seed = 0x9e3779b97f4a7c15u64;
-    let mut next = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut next = random::centred_uniform(0x9e3779b97f4a7c15);
     let descs: Vec<_> = placed
         .iter()
         .map(|&(x, r)| {

@@ -4,6 +4,9 @@
 //! their area (a 3-body "zone"), shaken by random initial velocities.
 #![cfg(feature = "parallel")]
 
+#[path = "common/random.rs"]
+mod random;
+
 use dem::core::shards::{scatter, Shards};
 use dem::core::{ForceBuffers, ForceStage, StageContext, StepError};
 use dem::parallel::with_threads;
@@ -63,13 +66,7 @@ fn sheet() -> Simulation<D2, AreaSprings> {
         ..WorldConfig::default()
     })
     .unwrap();
-    let mut seed = 0x2545f4914f6cdd1du64;
-    let mut next = move || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
+    let mut next = random::centred_uniform(0x2545f4914f6cdd1d);
     world
         .add_particles((0..nx * ny).map(|k| {
             let x = DVec2::new((k % nx) as f64, (k / nx) as f64);

@@ -3,7 +3,7 @@
 //! peak overlap and exit velocities against the exact solution; with a normal dashpot
 //! (critical ratio beta, allowed to pull), the restitution coefficient against
 //! e = exp(-pi beta / sqrt(1 - beta^2)). 2D and 3D, time steps from the critical estimate
-//! down to a hundredth of it.
+//! (which dashpots shorten) down to a hundredth of it; second order in every case.
 //!
 //! The lecture's soft spring lets the balls overlap by 0.354 m, more than their radius, so
 //! the stage's overlap guard is widened for this scene.
@@ -87,13 +87,15 @@ fn main() {
     let m_eff = 0.5 * MASS;
     // The estimate (safety factor 0.8) from k_n + k_s and the rotational stiffness k_s R^2; the
     // sphere's smaller inertia makes 3D the tighter one, and both dimensions use it.
-    let estimate_2d = scene::<D2>(0.0).estimate_time_step().expect("stiffness present");
-    let estimate_3d = scene::<D3>(0.0).estimate_time_step().expect("stiffness present");
-    let critical = estimate_2d.min(estimate_3d);
-    println!("critical time step estimate: {critical:.6} s");
+    // Dashpots shorten the estimate; each damping ratio steps from its own.
+    let critical_for = |beta: f64| {
+        let estimate_2d = scene::<D2>(beta).estimate_time_step().expect("stiffness present");
+        let estimate_3d = scene::<D3>(beta).estimate_time_step().expect("stiffness present");
+        estimate_2d.min(estimate_3d)
+    };
     let fractions = [1.0, 0.5, 0.25, 0.1, 0.05, 0.025, 0.01];
-    let betas = [0.0, 0.1, 0.3];
-    let tolerance = 2e-3;
+    let betas = [0.0, 0.1, 0.3, 0.7];
+    let tolerance = 2e-5;
     let mut table = ConvergenceTable::new();
     let mut pass = true;
     let mut max_checked: f64 = 0.0;
@@ -102,6 +104,8 @@ fn main() {
     println!("exit velocities (0, 0.5) m/s. Damped: e = exp(-pi beta/sqrt(1-beta^2)), v = 0.25 (1 -/+ e).\n");
     let mut details = String::new();
     for &beta in &betas {
+        let critical = critical_for(beta);
+        println!("beta = {beta}: critical time step estimate {critical:.6} s");
         let e = linear_dashpot_restitution(beta);
         let exact_duration = linear_dashpot_duration(m_eff, K, beta);
         let exact_exit = (0.25 * (1.0 - e), 0.25 * (1.0 + e));
@@ -164,11 +168,38 @@ fn main() {
     }
     println!("Colliding balls, error = max of start, duration, peak overlap and exit velocity errors:");
     print!("{}", table.render());
+    // The references' check (damped impacts, as in Chung & Ooi 2011): the restitution at
+    // dt = t_c / 100 within 1%, up to high damping. Measured here: relative errors 1.5e-4
+    // (beta = 0.1) to 1.7e-3 (0.7), where the half-step dashpot gave 1.5e-3 to 9.5e-2; at
+    // beta = 0.9 (e = 0.0015) the absolute error is 5e-5, where it was 1.2e-3.
+    println!("\nRestitution at dt = t_c/100 (t_c the damped contact time), 2D:");
+    println!(
+        "{:>6} {:>10} {:>10} {:>10} {:>10} {:>9}",
+        "beta", "exact", "got", "abs_err", "rel_err", "wall_s"
+    );
+    let (mut relative, mut absolute) = (0.0f64, 0.0f64);
+    for beta in [0.1, 0.3, 0.5, 0.7, 0.9] {
+        let exact = linear_dashpot_restitution(beta);
+        let dt = linear_dashpot_duration(m_eff, K, beta) / 100.0;
+        let t0 = Instant::now();
+        let o = collide::<D2>(beta, dt);
+        let wall = t0.elapsed().as_secs_f64();
+        let got = (o.exit.1 - o.exit.0) / SPEED;
+        let (abs_err, rel_err) = ((got - exact).abs(), (got / exact - 1.0).abs());
+        if exact >= 0.01 {
+            relative = relative.max(rel_err);
+        } else {
+            absolute = absolute.max(abs_err);
+        }
+        println!("{beta:>6} {exact:>10.6} {got:>10.6} {abs_err:>10.2e} {rel_err:>10.2e} {wall:>9.2e}");
+    }
+    pass &= relative <= 2e-3 && absolute <= 1e-4;
     println!("\nAt dt = 0.01 crit:\n{details}");
-    // Elastic: second order (zero crossings interpolated). With a dashpot the leapfrog feeds
-    // the force at t the velocity at t - dt/2, and the dashpot force jumps at contact onset,
-    // so the scheme is first order (as in PFC).
-    pass &= table.check_orders(0.25, |v| if v.ends_with("beta=0") { 1.8 } else { 0.9 });
+    // Second order, elastic (zero crossings interpolated) and damped: the dashpot takes the
+    // velocity at t predicted from the last acceleration, weighted by the time the balls
+    // touch in the step's window where the contact begins and ends (with the half-step
+    // velocity and no weighting, as in PFC, the damped cases were first order: 0.8-1.4).
+    pass &= table.check_orders(0.25, |_| 1.8);
     pass &= max_checked <= tolerance;
     if let Some(dir) = out {
         std::fs::write(dir.join("colliding_balls.csv"), csv).expect("write CSV");

@@ -11,7 +11,8 @@
 //! proportion to the file, never more.
 //!
 //! Version history: 2 named the type by the compiler's `type_name` (which changes with module
-//! paths); 3 by the declared [`FormatName`]. A file of another version is refused with
+//! paths); 3 by the declared [`FormatName`]; 4 keeps the contact tables' last relative
+//! velocities (for dashpots at second order). A file of another version is refused with
 //! [`RestartError::Version`], which says which.
 
 use dem_core::{Dim, ForceStage, FormatName, Simulation};
@@ -20,7 +21,7 @@ use serde::Serialize;
 use std::path::Path;
 
 /// Format version written, and the only one read.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 const MAGIC: &[u8; 8] = b"DEMRST\0\0";
 const HEADER: usize = 8 + 4 + 8 + 4;
 

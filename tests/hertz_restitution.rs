@@ -7,7 +7,7 @@ use dem::contact::analytic::hertz_impact;
 use dem::prelude::*;
 
 /// A steel sphere (R = 5 mm) thrown at `speed` onto a rigid wall; returns the rebound speed
-/// over the approach speed, with the time step a 4000th of the undamped contact time.
+/// over the approach speed, with the time step a hundredth of the undamped contact time.
 fn rebound(e: f64, tension: bool, speed: f64) -> f64 {
     let steel = ElasticMaterial::new(2.1e11, 0.3, 0.0).unwrap();
     let params = HertzParams::rigid_wall(&steel)
@@ -19,7 +19,7 @@ fn rebound(e: f64, tension: bool, speed: f64) -> f64 {
         .velocity(DVec3::new(0.0, 0.0, -speed));
     let (contact_time, _) = hertz_impact(desc.mass, r, params.effective_young, speed);
     let mut world = World::new(WorldConfig::<D3> {
-        time_step: TimeStep::FixedUnchecked(contact_time / 4000.0),
+        time_step: TimeStep::FixedUnchecked(contact_time / 100.0),
         ..WorldConfig::default()
     })
     .unwrap();
@@ -40,7 +40,9 @@ fn hertz_dashpot_from_restitution_gives_it_at_any_speed() {
         for speed in [0.1, 5.0] {
             let got = rebound(e, tension, speed);
             assert!(
-                (got - e).abs() < 2e-3 * e,
+                // Measured at most 9.9e-4 relative (e = 0.5, no tension, 5 m/s); with the
+                // dashpot fed the half-step velocity it was 2.8e-3 at this step.
+                (got - e).abs() < 1.5e-3 * e,
                 "e = {e}, tension {tension}, {speed} m/s: {got}"
             );
         }

@@ -287,20 +287,25 @@ fn worlds_stepped_side_by_side_in_one_pool_give_their_own_bits() {
 fn forces_are_the_sums_of_the_contacts<D: WallDim>(count: usize, side: f64, way: Way) {
     with_threads(way.threads, || {
         let mut sim = scene::<D>(count, side, way);
-        for _ in 0..120 {
-            sim.step().unwrap();
-        }
         let n = sim.world.particles().len();
         // The kernel's shards: one per 2500 particles (at most 16), of equal size.
         let bound = n.div_ceil((n / 2500).clamp(1, 16));
-        let table = sim.stages.particle_contacts();
         let crossing = |&(i, j): &(u32, u32)| (i as usize) < bound && j as usize >= bound;
+        let touching_crosses = |sim: &Simulation<D, ContactStage<D, LinearLaw>>| {
+            let table = sim.stages.particle_contacts();
+            (0..table.pairs().len()).any(|k| crossing(&table.pairs()[k]) && table.touching()[k])
+        };
+        // At least 120 steps, and on until some touching pair crosses the shards' bound.
+        for step in 0.. {
+            if step >= 120 && touching_crosses(&sim) {
+                break;
+            }
+            assert!(step < 2000, "no touching pair crossed in 2000 steps");
+            sim.step().unwrap();
+        }
+        let table = sim.stages.particle_contacts();
         let touching = |k: usize| table.touching()[k];
         let pairs = table.pairs();
-        assert!(
-            (0..pairs.len()).any(|k| crossing(&pairs[k]) && touching(k)),
-            "touching pairs cross"
-        );
         assert!(
             (0..pairs.len()).any(|k| crossing(&pairs[k]) && !touching(k)),
             "pairs apart cross"

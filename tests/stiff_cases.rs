@@ -227,14 +227,22 @@ fn time_steps_above_the_estimate() {
 }
 
 /// A column of ten spheres on the floor (the pack scene's law) at 1.5x and 3x its estimate
-/// (opt-out). The estimate is sqrt(m / sum k) x 0.8 = 0.50 sqrt(m / k_n); the chain's highest
-/// mode is stable below sqrt(m / k_n). At 1.5x it stays at rest; at 3x the guard stops the run
-/// before any NaN.
+/// (opt-out). The estimate is 0.8 m / (sqrt(k m + c^2) + c) at the bottom sphere, whose sums
+/// are k = 2 (k_n + k_s) = 2 (9/7) k_n and c = 100 m (the floor's dashpot, m_eff = m) + 50 m
+/// (its neighbour's, m_eff = m/2): 0.41 sqrt(m / k_n), where without the dashpots it was 0.50.
+/// The chain's highest mode is stable below about sqrt(m / k_n). At 1.5x it stays at rest; at
+/// 3x the guard stops the run before any NaN.
 #[test]
 fn column_above_the_estimate() {
     let mut sim = lattice_pack::<D3>([1, 1, 10], true).unwrap();
     let estimate = sim.estimate_time_step().unwrap();
-    assert!((estimate / (1.0f64 / 2e5).sqrt() - 0.8 / (2.0f64 * (1.0 + 2.0 / 7.0)).sqrt()).abs() < 1e-12);
+    let kn = 2e5;
+    let expected = 0.8 * dem::core::damped_step(1.0, 2.0 * (1.0 + 2.0 / 7.0) * kn, 150.0);
+    assert!(
+        (estimate / expected - 1.0).abs() < 1e-12,
+        "{estimate} against {expected}"
+    );
+    assert!((estimate * kn.sqrt() - 0.405).abs() < 5e-4, "{}", estimate * kn.sqrt());
     sim.set_time_step(TimeStep::FixedUnchecked(1.5 * estimate)).unwrap();
     sim.run(5000).unwrap();
     assert!(
@@ -343,4 +351,68 @@ fn far_coordinates_with_micrometre_overlaps() {
         "max speed {vmax}, bound {}",
         4.0 * ulp * omega
     );
+}
+
+/// A column of ten spheres with dashpots at 0.95 of critical damping (allowed to pull) dropped
+/// onto the floor. The dashpots shorten the automatic step (0.8 m / (sqrt(k m + c^2) + c) per
+/// sphere), and with it the column settles, stable. The ledger's closure error is second order
+/// in the step: measured 6.5% of the energy the dashpots took at the automatic step (its
+/// estimate at rest), then 3.3e-2, 7.1e-3, 1.7e-3, 4.3e-4 at 0.8, 0.4, 0.2, 0.1 times it
+/// (the dashpot's first contact step sees the velocity before its own pull). At the step the
+/// estimate gives without the dashpots the run blows up and the guard stops it before any NaN.
+#[test]
+fn heavy_dashpots_shorten_the_automatic_step() {
+    let column = |beta: f64, time_step: TimeStep| {
+        let kn = 2e5;
+        let mut p = LinearParams::new(kn, 2.0 / 7.0 * kn, 0.5).unwrap();
+        if beta > 0.0 {
+            p = p
+                .with_normal_damping(Dashpot::CriticalRatio(beta))
+                .unwrap()
+                .with_dashpot_tension(true);
+        }
+        let mut stage = ContactStage::new(LinearLaw, PairTable::uniform(p));
+        stage.add_wall(Wall3::plane(DVec3::ZERO, DVec3::Z).unwrap(), 0).unwrap();
+        let spheres = (0..10)
+            .map(|k| ParticleDesc::<D3>::new(DVec3::new(0.0, 0.0, 0.51 + 0.999 * k as f64), 0.5, 1.0))
+            .collect();
+        let config = WorldConfig::<D3> {
+            gravity: DVec3::new(0.0, 0.0, -10.0),
+            time_step,
+            ..WorldConfig::default()
+        };
+        sim_with(config, spheres, stage)
+    };
+    let undamped = column(0.0, TimeStep::Auto).estimate_time_step().unwrap();
+    let mut sim = column(0.95, TimeStep::Auto);
+    let damped = sim.estimate_time_step().unwrap();
+    assert!(damped < 0.5 * undamped, "{damped} against {undamped}");
+    sim.run(20_000).unwrap();
+    assert!(
+        sim.world.kinetic_energy() < 1e-20,
+        "settled: {}",
+        sim.world.kinetic_energy()
+    );
+    let closure = |sim: &Linear<D3>| {
+        let r = sim.world.energy();
+        (r.closure_error / r.viscous).abs()
+    };
+    assert!(closure(&sim) < 0.07, "{:?}", sim.world.energy());
+    // Second order: 0.4 and 0.2 times the estimate at rest.
+    let at = |fraction: f64| {
+        let mut sim = column(0.95, TimeStep::FixedUnchecked(fraction * damped));
+        sim.run((8000.0 / fraction) as u64).unwrap();
+        closure(&sim)
+    };
+    let (coarse, fine) = (at(0.4), at(0.2));
+    let order = (coarse / fine).log2();
+    assert!(
+        fine < 2e-3 && order > 1.9,
+        "closure {coarse:.3e}, {fine:.3e}: order {order:.2}"
+    );
+
+    let mut sim = column(0.95, TimeStep::FixedUnchecked(undamped));
+    let err = sim.run(20_000).unwrap_err();
+    assert!(matches!(err, StepError::EnergyGrowth { .. }), "{err:?}");
+    assert!(sim.world.particles().position().iter().all(|x| x.is_finite()));
 }

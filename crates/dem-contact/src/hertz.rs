@@ -166,11 +166,14 @@ impl<D: Dim> ContactLaw<D> for HertzMindlin {
         let kn = 2.0 * p.effective_young * a;
         let ks = 8.0 * p.effective_shear * a;
         let spring = 2.0 / 3.0 * kn * c.overlap; // 4/3 E* sqrt(R*) delta^(3/2)
-        let vn = c.relative_velocity.dot(c.normal);
+                                                 // The dashpot takes the normal velocity at t (no touch weighting: its force grows
+                                                 // from zero as delta^(1/4) where the contact begins, it does not jump), the shear
+                                                 // spring the motion of the step.
+        let vn_now = c.normal_velocity_at_t;
         let cn = 2.0 * p.damping_ratio * (c.effective_mass * kn).sqrt();
-        let pushed = spring - cn * vn;
+        let pushed = spring - cn * vn_now;
         let fn_total = if p.dashpot_tension { pushed } else { pushed.max(0.0) };
-        let vt = c.relative_velocity - c.normal * vn;
+        let vt = c.relative_velocity - c.normal * c.relative_velocity.dot(c.normal);
         let friction_dissipated = if ks > 0.0 {
             update_shear_force::<D>(&mut state.force, c.normal, vt, ks, p.friction, fn_total.max(0.0), c.dt)
         } else {
@@ -188,12 +191,16 @@ impl<D: Dim> ContactLaw<D> for HertzMindlin {
             normal_force: fn_total,
             strain_energy: 0.4 * spring * c.overlap + shear_energy,
             friction_dissipated,
-            viscous_dissipated: -(fn_total - spring) * vn * c.dt,
+            viscous_dissipated: -(fn_total - spring) * vn_now * c.dt,
         }
     }
 
     fn normal_damping(&self, p: &HertzParams, m: f64, overlap: f64, r: f64) -> f64 {
         2.0 * p.damping_ratio * (m * 2.0 * p.effective_young * (r * overlap).sqrt()).sqrt()
+    }
+
+    fn uses_velocity_at_t(&self, p: &HertzParams) -> bool {
+        p.damping_ratio > 0.0
     }
 
     fn stiffness(&self, p: &HertzParams, overlap: f64, r: f64) -> Stiffness {

@@ -29,7 +29,9 @@ pub struct LinearParams {
     pub friction: f64,
     /// Normal dashpot.
     pub normal_damping: Dashpot,
-    /// Shear dashpot.
+    /// Shear dashpot, fed the half-step tangential velocity (first order in dt: the kernel
+    /// extrapolates the normal velocity only) and weighted where a contact begins and ends as
+    /// the normal one.
     pub shear_damping: Dashpot,
     /// Let the normal dashpot pull (total normal force may be negative while in contact).
     pub dashpot_tension: bool,
@@ -119,15 +121,20 @@ impl<D: Dim> ContactLaw<D> for LinearLaw {
 
     #[inline(always)]
     fn force(&self, p: &LinearParams, c: &ContactInput<D>, state: &mut Self::State) -> ContactOutput<D> {
-        let vn = c.relative_velocity.dot(c.normal);
-        let cn = p.normal_damping.coefficient(c.effective_mass, p.normal_stiffness);
+        // The dashpots take the normal velocity at t, weighted by the time the bodies touch
+        // in the step's window (their force jumps where the contact begins, and where it ends
+        // when they may pull); the springs take the motion of the step.
+        let vn_now = c.normal_velocity_at_t;
+        let after = if p.dashpot_tension { c.touch_after } else { 1.0 };
+        let weight = 0.5 * (c.touch_before + after);
+        let cn = p.normal_damping.coefficient(c.effective_mass, p.normal_stiffness) * weight;
         let spring = p.normal_stiffness * c.overlap;
-        let mut fn_total = spring - cn * vn;
+        let mut fn_total = spring - cn * vn_now;
         if !p.dashpot_tension {
             fn_total = fn_total.max(0.0);
         }
         let fn_dashpot = fn_total - spring;
-        let vt = c.relative_velocity - c.normal * vn;
+        let vt = c.relative_velocity - c.normal * c.relative_velocity.dot(c.normal);
         let friction_dissipated = update_shear_force::<D>(
             &mut state.force,
             c.normal,
@@ -138,9 +145,9 @@ impl<D: Dim> ContactLaw<D> for LinearLaw {
             c.dt,
         );
         let mut shear = state.force;
-        let mut viscous = -fn_dashpot * vn * c.dt;
+        let mut viscous = -fn_dashpot * vn_now * c.dt;
         if friction_dissipated == 0.0 {
-            let cs = p.shear_damping.coefficient(c.effective_mass, p.shear_stiffness);
+            let cs = p.shear_damping.coefficient(c.effective_mass, p.shear_stiffness) * weight;
             if cs > 0.0 {
                 shear -= vt * cs;
                 viscous += cs * vt.norm_squared() * c.dt;
@@ -183,6 +190,14 @@ impl<D: Dim> ContactLaw<D> for LinearLaw {
 
     fn normal_damping(&self, p: &LinearParams, m: f64, _overlap: f64, _r: f64) -> f64 {
         p.normal_damping.coefficient(m, p.normal_stiffness)
+    }
+
+    fn shear_damping(&self, p: &LinearParams, m: f64, _overlap: f64, _r: f64) -> f64 {
+        p.shear_damping.coefficient(m, p.shear_stiffness)
+    }
+
+    fn uses_velocity_at_t(&self, p: &LinearParams) -> bool {
+        p.normal_damping != Dashpot::None || p.shear_damping != Dashpot::None
     }
 }
 
@@ -236,13 +251,16 @@ fn linear_lanes<D: Dim, T: Simd>(
     let kn = p.get(t, |q| q.normal_stiffness);
     let ks = p.get(t, |q| q.shear_stiffness);
     let m = c.effective_mass;
-    let vn = c.relative_velocity.dot(c.normal);
-    let cn = p.dashpot(t, |q| q.normal_damping, m, kn);
+    let vn_now = c.normal_velocity_at_t;
+    let tension = p.flag(t, |q| q.dashpot_tension);
+    let after = tension.select(c.touch_after, t.splat(1.0));
+    let weight = half * (c.touch_before + after);
+    let cn = p.dashpot(t, |q| q.normal_damping, m, kn) * weight;
     let spring = kn * c.overlap;
-    let pushed = spring - cn * vn;
-    let fn_total = p.flag(t, |q| q.dashpot_tension).select(pushed, pushed.max(zero));
+    let pushed = spring - cn * vn_now;
+    let fn_total = tension.select(pushed, pushed.max(zero));
     let fn_dashpot = fn_total - spring;
-    let vt = c.relative_velocity - c.normal * vn;
+    let vt = c.relative_velocity - c.normal * c.relative_velocity.dot(c.normal);
     let forces: &mut [D::Vector; LANES] = ShearForce::peel_slice_mut(&mut state[..])
         .try_into()
         .expect("LANES states");
@@ -257,9 +275,9 @@ fn linear_lanes<D: Dim, T: Simd>(
         c.dt,
     );
     spring_shear.store(forces);
-    let cs = p.dashpot(t, |q| q.shear_damping, m, ks);
+    let cs = p.dashpot(t, |q| q.shear_damping, m, ks) * weight;
     let damped = friction_dissipated.eq(zero) & cs.gt(zero);
-    let viscous = -fn_dashpot * vn * dt;
+    let viscous = -fn_dashpot * vn_now * dt;
     OutputLanes {
         force: c.normal * fn_total + damped.select(spring_shear - vt * cs, spring_shear),
         normal_force: fn_total,
@@ -333,6 +351,11 @@ mod tests {
                 normal,
                 overlap,
                 relative_velocity: vec(v),
+                // A velocity at t of its own, so that a lane mixing the two fails.
+                normal_velocity_at_t: 0.75 * vec(v).dot(normal) + 0.1,
+                // Windows of a contact's first or last step in some lanes.
+                touch_before: [1.0, 0.4, 2.0][l % 3],
+                touch_after: [1.0, 1.0, 0.6][l % 3],
                 relative_spin: D::Angular::ZERO,
                 effective_radius: 0.5,
                 effective_mass: m,
@@ -352,6 +375,9 @@ mod tests {
             normal: Lanes::from_lanes(t, &inputs.map(|c| c.normal)),
             overlap: t.from_fn(|l| inputs[l].overlap),
             relative_velocity: Lanes::from_lanes(t, &inputs.map(|c| c.relative_velocity)),
+            normal_velocity_at_t: t.from_fn(|l| inputs[l].normal_velocity_at_t),
+            touch_before: t.from_fn(|l| inputs[l].touch_before),
+            touch_after: t.from_fn(|l| inputs[l].touch_after),
             effective_radius: t.splat(0.5),
             effective_mass: t.from_fn(|l| inputs[l].effective_mass),
             dt: 1e-4,

@@ -127,4 +127,12 @@ impl<D: Dim> ContactLaw<D> for RollingLinearLaw {
     fn normal_damping(&self, p: &RollingParams, m: f64, overlap: f64, r: f64) -> f64 {
         <LinearLaw as ContactLaw<D>>::normal_damping(&LinearLaw, &p.linear, m, overlap, r)
     }
+
+    fn shear_damping(&self, p: &RollingParams, m: f64, overlap: f64, r: f64) -> f64 {
+        <LinearLaw as ContactLaw<D>>::shear_damping(&LinearLaw, &p.linear, m, overlap, r)
+    }
+
+    fn uses_velocity_at_t(&self, p: &RollingParams) -> bool {
+        <LinearLaw as ContactLaw<D>>::uses_velocity_at_t(&LinearLaw, &p.linear)
+    }
 }

@@ -10,7 +10,7 @@
 
 use crate::boundary::{Boundary, Servo};
 use crate::filter::{AllPairs, PairFilter};
-use crate::kernel::{Deferred, PairKernel};
+use crate::kernel::{extrapolation_factor, Deferred, PairKernel};
 use crate::law::ContactLaw;
 use crate::pairs::PairTable;
 use crate::table::ContactTable;
@@ -20,7 +20,7 @@ use dem_core::grid::CellGrid;
 use dem_core::shards::Shards;
 use dem_core::{
     positive, ForceBuffers, ForceStage, InputError, Interaction, Particles, Periodic, Renumbering, StageContext,
-    StageEnergy, StepError, Vector,
+    StageEnergy, StepError, StiffnessSums, Vector,
 };
 
 /// Settings of the contact stage.
@@ -497,6 +497,32 @@ impl<D: WallDim, L: ContactLaw<D> + dem_core::FormatName, F: PairFilter<D> + dem
     }
 }
 
+impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ContactStage<D, L, F> {
+    /// Whether any material pair's law reads the velocity at t (a dashpot).
+    fn uses_velocity_at_t(&self) -> bool {
+        self.params.entries().iter().any(|q| self.law.uses_velocity_at_t(q))
+    }
+
+    /// Adds to body `a` (of radius `arm`) the stiffness and dashpots of one contact at
+    /// (overlap, effective radius, effective mass): k_n + k_s and c_n + c_s on translation,
+    /// (k_s + c_s) arm^2 and the law's own rolling stiffness on rotation.
+    fn add_contact_stiffness(
+        &self,
+        sums: &mut StiffnessSums,
+        params: &L::Params,
+        (overlap, radius, mass): (f64, f64, f64),
+        (a, arm): (usize, f64),
+    ) {
+        let k = self.law.stiffness(params, overlap, radius);
+        let cn = self.law.normal_damping(params, mass, overlap, radius);
+        let cs = self.law.shear_damping(params, mass, overlap, radius);
+        sums.translational[a] += k.normal + k.shear;
+        sums.rotational[a] += k.shear * arm * arm + k.rolling;
+        sums.damping[a] += cn + cs;
+        sums.rotational_damping[a] += cs * arm * arm;
+    }
+}
+
 impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactStage<D, L, F> {
     fn accumulate(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
         let p = ctx.particles;
@@ -528,6 +554,10 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
             self.shards
                 .build(pairs.len(), |k| [pairs[k].0, pairs[k].1], p.len(), build)?;
         }
+        // Laws that read the velocity at t extrapolate it from each pair's last one.
+        let predict = self.uses_velocity_at_t();
+        self.particle_contacts.keep_velocities(predict);
+        self.wall_contacts.keep_velocities(predict);
         let kernel = PairKernel {
             law: &self.law,
             params: &self.params,
@@ -538,11 +568,13 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
             dt: ctx.dt,
             step: ctx.step,
             simd: ctx.lanes,
+            extrapolation: predict.then(|| extrapolation_factor(ctx.step)),
         };
         let walls = WallPass {
             law: &self.law,
             params: &self.params,
             settings: &self.settings,
+            extrapolation: kernel.extrapolation,
         };
         // The wall contacts' first pass touches nothing the kernel does: it runs alongside.
         let walls_first_pass = || walls.evaluate(ctx, &self.walls, &mut self.wall_contacts, &mut self.wall_terms);
@@ -585,7 +617,7 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
         Ok(())
     }
 
-    fn add_stiffness(&mut self, p: &Particles<D>, kt: &mut [f64], kr: &mut [f64]) {
+    fn add_stiffness(&mut self, p: &Particles<D>, sums: &mut StiffnessSums) {
         // A rebuild fails only on an unknown material id: the next `accumulate` reports it,
         // and no stiffness can be looked up for it here.
         let stale = self
@@ -594,10 +626,9 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
         if stale && self.rebuild(p).is_err() {
             return;
         }
-        let (x, r, mat) = (p.position(), p.radius(), p.material());
+        let (x, r, m, mat) = (p.position(), p.radius(), p.mass(), p.material());
         let n = p.len();
-        let pc = &self.particle_contacts;
-        for &(i, j) in &pc.pairs {
+        for &(i, j) in &self.particle_contacts.pairs {
             let (i, j) = (i as usize, j as usize);
             if i >= n || j >= n {
                 continue;
@@ -607,13 +638,10 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
             if overlap <= 0.0 {
                 continue;
             }
-            let k = self
-                .law
-                .stiffness(self.params.get(mat[i], mat[j]), overlap, r[i] * r[j] / reach);
-            for (a, arm) in [(i, r[i]), (j, r[j])] {
-                kt[a] += k.normal + k.shear;
-                kr[a] += k.shear * arm * arm + k.rolling;
-            }
+            let contact = (overlap, r[i] * r[j] / reach, m[i] * m[j] / (m[i] + m[j]));
+            let params = self.params.get(mat[i], mat[j]);
+            self.add_contact_stiffness(sums, params, contact, (i, r[i]));
+            self.add_contact_stiffness(sums, params, contact, (j, r[j]));
         }
         for &(w, i) in &self.wall_contacts.pairs {
             let (w, i) = (w as usize, i as usize);
@@ -622,21 +650,17 @@ impl<D: WallDim, L: ContactLaw<D>, F: PairFilter<D>> ForceStage<D> for ContactSt
             }
             if let Some((d, _, _)) = self.walls[w].nearest(x[i]) {
                 if d < r[i] {
-                    let k = self
-                        .law
-                        .stiffness(self.params.get(self.walls[w].material(), mat[i]), r[i] - d, r[i]);
-                    kt[i] += k.normal + k.shear;
-                    kr[i] += k.shear * r[i] * r[i] + k.rolling;
+                    let params = self.params.get(self.walls[w].material(), mat[i]);
+                    self.add_contact_stiffness(sums, params, (r[i] - d, r[i], m[i]), (i, r[i]));
                 }
             }
         }
         // A particle with no stiffness yet may touch something within the next steps: count one
         // prospective contact with its own material, so that an estimate exists.
         for i in 0..n {
-            if kt[i] == 0.0 && r[i] > 0.0 {
-                let k = self.law.stiffness(self.params.get(mat[i], mat[i]), 0.0, 0.5 * r[i]);
-                kt[i] += k.normal + k.shear;
-                kr[i] += k.shear * r[i] * r[i] + k.rolling;
+            if sums.translational[i] == 0.0 && r[i] > 0.0 {
+                let params = self.params.get(mat[i], mat[i]);
+                self.add_contact_stiffness(sums, params, (0.0, 0.5 * r[i], 0.5 * m[i]), (i, r[i]));
             }
         }
     }

@@ -7,10 +7,16 @@
 //! plane (smooth joints) keep their own tables in their own stages: their lifetime is not the
 //! broad phase's, and mixing them here would make every contact pay for them.
 
+/// The kept normal velocity of a pair that was apart at the last evaluation or is new.
+pub const UNKNOWN_VELOCITY: f64 = f64::INFINITY;
+
 /// Candidate pairs and their state. `state[k]` belongs to `pairs[k]`; `touching[k]` tells
 /// whether the pair was in contact at the last force evaluation. When the table records forces
 /// ([`ForceRecord`]), `force[k]` is the force the pair then put on its second body (zero when
-/// not touching), of vector type `V`; otherwise the force column is empty.
+/// not touching), of vector type `V`; otherwise the force column is empty. When it keeps
+/// velocities (for laws that extrapolate the velocity at t), `normal_velocity[k]` is the
+/// normal relative velocity of the pair at the last evaluation, or [`UNKNOWN_VELOCITY`] when
+/// it was apart then or is new to the table; otherwise that column is empty.
 #[derive(Clone, Debug)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactTable<S, V> {
@@ -19,6 +25,9 @@ pub struct ContactTable<S, V> {
     pub(crate) touching: Vec<bool>,
     pub(crate) force: Vec<V>,
     pub(crate) record: ForceRecord,
+    pub(crate) normal_velocity: Vec<f64>,
+    /// Whether `normal_velocity` is kept.
+    pub(crate) keeps_velocity: bool,
     /// Buffers reused by the next merge, so a warm table does not allocate.
     #[cfg_attr(feature = "serde", serde(skip))]
     spare_state: Vec<S>,
@@ -26,6 +35,8 @@ pub struct ContactTable<S, V> {
     spare_touching: Vec<bool>,
     #[cfg_attr(feature = "serde", serde(skip))]
     spare_force: Vec<V>,
+    #[cfg_attr(feature = "serde", serde(skip))]
+    spare_velocity: Vec<f64>,
 }
 
 /// Whether a contact table keeps each pair's force ([`crate::ContactSettings::record_forces`]).
@@ -47,11 +58,12 @@ impl<S: Copy + Default, V: Copy + Default> Default for ContactTable<S, V> {
 }
 
 impl<S: PartialEq, V: PartialEq> PartialEq for ContactTable<S, V> {
-    /// Equal when the pairs, states, contact flags, forces and force records are (scratch
-    /// buffers do not count).
+    /// Equal when the pairs, states, contact flags, forces, force records and kept velocities
+    /// are (scratch buffers do not count).
     fn eq(&self, o: &Self) -> bool {
         (self.pairs == o.pairs && self.state == o.state && self.touching == o.touching)
             && (self.force == o.force && self.record == o.record)
+            && (self.normal_velocity == o.normal_velocity && self.keeps_velocity == o.keeps_velocity)
     }
 }
 
@@ -64,10 +76,25 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
             touching: Vec::new(),
             force: Vec::new(),
             record: ForceRecord::Pending,
+            normal_velocity: Vec::new(),
+            keeps_velocity: false,
             spare_state: Vec::new(),
             spare_touching: Vec::new(),
             spare_force: Vec::new(),
+            spare_velocity: Vec::new(),
         }
+    }
+
+    /// Starts (`on`, every pair's velocity unknown) or stops keeping each pair's normal
+    /// velocity; kept already, nothing changes.
+    pub(crate) fn keep_velocities(&mut self, on: bool) {
+        if on == self.keeps_velocity {
+            return;
+        }
+        let n = if on { self.pairs.len() } else { 0 };
+        self.normal_velocity = vec![UNKNOWN_VELOCITY; n];
+        self.spare_velocity = Vec::new();
+        self.keeps_velocity = on;
     }
 
     /// Starts (`on`) or stops keeping each pair's force. Started, the forces are readable
@@ -112,9 +139,11 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
         let mut state = std::mem::take(&mut self.spare_state);
         let mut touching = std::mem::take(&mut self.spare_touching);
         let mut force = std::mem::take(&mut self.spare_force);
+        let mut velocity = std::mem::take(&mut self.spare_velocity);
         state.clear();
         touching.clear();
         force.clear();
+        velocity.clear();
         let mut k = 0;
         for &p in new {
             while k < self.pairs.len() && self.pairs[k] < p {
@@ -131,17 +160,26 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
             if records {
                 force.push(if kept { self.force[k] } else { V::default() });
             }
+            if self.keeps_velocity {
+                velocity.push(if kept {
+                    self.normal_velocity[k]
+                } else {
+                    UNKNOWN_VELOCITY
+                });
+            }
         }
         self.pairs.clear();
         self.pairs.extend_from_slice(new);
         self.spare_state = std::mem::replace(&mut self.state, state);
         self.spare_touching = std::mem::replace(&mut self.touching, touching);
         self.spare_force = std::mem::replace(&mut self.force, force);
+        self.spare_velocity = std::mem::replace(&mut self.normal_velocity, velocity);
     }
 
     /// Moves every pair to new indices: `pair` becomes `to(pair).0`, and when `to(pair).1` says
-    /// its two bodies exchanged roles, `exchange` turns its state and force around. The table
-    /// is sorted again; states, flags and forces go with their pairs.
+    /// its two bodies exchanged roles, `exchange` turns its state and force around (a normal
+    /// velocity stays: the normal and the relative velocity both change sign). The table is
+    /// sorted again; states, flags, forces and velocities go with their pairs.
     pub fn renumber(&mut self, to: impl Fn((u32, u32)) -> ((u32, u32), bool), exchange: impl Fn(&mut S, &mut V)) {
         let mut moved: Vec<((u32, u32), usize, bool)> = (self.pairs.iter().enumerate())
             .map(|(k, &p)| {
@@ -162,6 +200,9 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
                 force.push(f);
             }
         }
+        if self.keeps_velocity {
+            self.normal_velocity = moved.iter().map(|m| self.normal_velocity[m.1]).collect();
+        }
         self.touching = moved.iter().map(|m| self.touching[m.1]).collect();
         self.pairs = moved.into_iter().map(|m| m.0).collect();
         self.state = state;
@@ -181,12 +222,16 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
             if records {
                 self.force[k] = self.force[j];
             }
+            if self.keeps_velocity {
+                self.normal_velocity[k] = self.normal_velocity[j];
+            }
             k += 1;
         }
         self.pairs.truncate(k);
         self.state.truncate(k);
         self.touching.truncate(k);
         self.force.truncate(k);
+        self.normal_velocity.truncate(k);
     }
 
     /// Checks that the columns have one entry per pair (the force column none when forces
@@ -199,7 +244,14 @@ impl<S: Copy + Default, V: Copy + Default> ContactTable<S, V> {
             detail,
         };
         let forces = if self.records() { n } else { 0 };
-        if self.state.len() != n || self.touching.len() != n || self.force.len() != forces {
+        let velocities = if self.keeps_velocity { n } else { 0 };
+        let lengths = [
+            self.state.len(),
+            self.touching.len(),
+            self.force.len(),
+            self.normal_velocity.len(),
+        ];
+        if lengths != [n, n, forces, velocities] {
             return Err(bad(format!("{n} pairs but columns of other lengths")));
         }
         if let Some(w) = self.pairs.windows(2).find(|w| w[0] >= w[1]) {
@@ -310,6 +362,32 @@ mod tests {
         assert_eq!(t.states(), &[3, -1, -2]);
         assert_eq!(t.force, [30.0, -10.0, -20.0]);
         assert_eq!(t.touching(), &[true, true, false]);
+    }
+
+    #[test]
+    fn kept_normal_velocities_follow_their_pairs_and_start_unknown() {
+        let mut t = ContactTable::<i32, f64>::new();
+        t.replace_pairs(&[(0, 1), (0, 2)]);
+        assert!(t.normal_velocity.is_empty());
+        t.keep_velocities(true);
+        assert_eq!(t.normal_velocity, [UNKNOWN_VELOCITY; 2]);
+        t.normal_velocity.copy_from_slice(&[-1.5, 2.5]);
+        t.keep_velocities(true); // kept already: unchanged
+        t.replace_pairs(&[(0, 2), (1, 2)]);
+        assert_eq!(t.normal_velocity, [2.5, UNKNOWN_VELOCITY]);
+        // A reversed pair keeps its normal velocity (normal and relative velocity both turn).
+        t.renumber(|(a, b)| ((2 - b, 2 - a), true), |_, f| *f = -*f);
+        assert_eq!(
+            (t.pairs(), &t.normal_velocity[..]),
+            (&[(0, 1), (0, 2)][..], &[UNKNOWN_VELOCITY, 2.5][..])
+        );
+        t.retain_map(|p| (p != (0, 1)).then_some(p));
+        assert_eq!(t.normal_velocity, [2.5]);
+        assert!(t.check_consistency(3, 3).is_ok());
+        t.normal_velocity.push(0.0);
+        assert!(t.check_consistency(3, 3).is_err(), "a column of another length");
+        t.keep_velocities(false);
+        assert!(t.normal_velocity.is_empty() && t.check_consistency(3, 3).is_ok());
     }
 
     #[test]

@@ -9,11 +9,12 @@
 //!    is its pair terms, then its wall terms in wall order, whatever the thread count.
 
 use crate::boundary::Boundary;
-use crate::kernel::{book, overlap_error, separate};
-use crate::law::{ContactInput, ContactLaw, ContactOutput};
+use crate::kernel::{book, extrapolate, overlap_error, separate};
+use crate::law::{touch_window, ContactInput, ContactLaw, ContactOutput};
 use crate::pairs::PairTable;
 use crate::stage::ContactSettings;
 use crate::table::ContactTable;
+use crate::table::UNKNOWN_VELOCITY;
 use crate::wall::WallDim;
 use dem_core::{ForceBuffers, StageContext, StageEnergy, StepError, Vector};
 
@@ -34,6 +35,9 @@ pub(crate) struct WallPass<'a, D: WallDim, L: ContactLaw<D>> {
     pub law: &'a L,
     pub params: &'a PairTable<L::Params>,
     pub settings: &'a ContactSettings,
+    /// The factor of the velocity extrapolation when the law reads the velocity at t
+    /// ([`crate::kernel::extrapolation_factor`]).
+    pub extrapolation: Option<f64>,
 }
 
 impl<D: WallDim, L: ContactLaw<D>> WallPass<'_, D, L> {
@@ -57,6 +61,9 @@ impl<D: WallDim, L: ContactLaw<D>> WallPass<'_, D, L> {
             let touching = wall.nearest(x[i]).filter(|&(dist, _, _)| dist < r[i]);
             let Some((dist, _, normal)) = touching else {
                 separate(&mut table.state[k], &mut table.touching[k], table.force.get_mut(k));
+                if let Some(last) = table.normal_velocity.get_mut(k) {
+                    *last = UNKNOWN_VELOCITY;
+                }
                 terms.push(None);
                 continue;
             };
@@ -88,10 +95,21 @@ impl<D: WallDim, L: ContactLaw<D>> WallPass<'_, D, L> {
                     ctx.dt,
                 ));
             }
+            let mut vn_now = rel.dot(normal);
+            let mut window = (1.0, 1.0);
+            if let (Some(f), Some(last)) = (self.extrapolation, table.normal_velocity.get_mut(k)) {
+                let vn = vn_now;
+                vn_now = extrapolate(vn, *last, f);
+                window = touch_window(overlap, vn_now, *last == UNKNOWN_VELOCITY, ctx.dt);
+                *last = vn;
+            }
             let input = ContactInput {
                 normal,
                 overlap,
                 relative_velocity: rel,
+                normal_velocity_at_t: vn_now,
+                touch_before: window.0,
+                touch_after: window.1,
                 relative_spin,
                 effective_radius: r[i],
                 effective_mass: m[i],

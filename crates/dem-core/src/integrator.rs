@@ -7,8 +7,9 @@
 //! * [`Integrator::Leapfrog`] (default): the central-difference scheme of PFC and UDEC (Cundall
 //!   & Strack 1979; Itasca UDEC manual), velocities at half steps:
 //!   v(t + dt/2) = v(t - dt/2) + dt (F(t)/m + g),  x(t + dt) = x(t) + dt v(t + dt/2).
-//!   One force evaluation per step, and velocity-dependent forces (damping, dashpots, friction)
-//!   see the velocity that moved the particle. It is the default because it is the scheme PFC
+//!   One force evaluation per step; incremental springs and friction see the velocity that
+//!   moved the particle (a dashpot needs the velocity at t, which dem-contact's laws
+//!   extrapolate per contact). It is the default because it is the scheme PFC
 //!   and UDEC users' results are compared against, and because it is symplectic and needs no
 //!   extra storage.
 //! * [`Integrator::VelocityVerlet`]: half kick, drift, force, half kick (Swope et al. 1982);

@@ -40,12 +40,17 @@
 //! * Stress (used by later measurement tools) is tension-positive, as in continuum mechanics.
 //! * With the leapfrog integrator, stored velocities are half a step behind the positions
 //!   (t - dt/2); at the first step they are taken to be at t and the first kick is a half kick.
+//!   Forces that depend on the velocity now (dashpots) should take it extrapolated,
+//!   v(t) = v(t - dt/2) + dt/2 a(t - dt), as dem-contact's laws do (each contact from its
+//!   last two relative velocities), and the springs the half-step velocity (the motion of
+//!   the step): both are then second order.
 //!
 //! ## Parameters
 //!
 //! * `local_damping` alpha in [0, 1): F_d = -alpha |F| sign(v) per degree of freedom (PFC);
 //!   0.7 is PFC's default for quasi-static work, 0 for dynamics.
-//! * `safety_factor` in (0, 1] on the critical time step sqrt(m/k) (default 0.8).
+//! * `safety_factor` in (0, 1] on the critical time step sqrt(m/k), shortened by dashpots to
+//!   m / (sqrt(k m + c^2) + c) ([`damped_step`]) (default 0.8).
 //! * `energy_tolerance` > 0: the growth guard's allowance, a fraction of the energy supplied.
 //! * `max_initial_overlap` in [0, 1]: allowed overlap of new particles, a fraction of the
 //!   smaller radius.
@@ -117,7 +122,7 @@ pub use periodic::{Period, Periodic};
 pub use renumber::Renumbering;
 pub use spring::{AnchorSpring, AnchorSprings};
 pub use stage::{ForceBuffers, ForceStage, MotionContext, StageContext, StageEnergy};
-pub use timestep::{critical_time_step, TimeStep, DEFAULT_SAFETY};
+pub use timestep::{critical_time_step, damped_step, StiffnessSums, TimeStep, DEFAULT_SAFETY};
 pub use world::{Simulation, UnbalancedForce, World, WorldConfig};
 
 pub use glam;

@@ -8,6 +8,7 @@ use crate::error::{finite_vector, positive, InputError, StepError};
 use crate::particles::Particles;
 use crate::renumber::Renumbering;
 use crate::stage::{ForceBuffers, ForceStage, StageContext, StageEnergy};
+use crate::timestep::StiffnessSums;
 
 /// One spring from a particle's centre to a fixed anchor point.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -77,9 +78,9 @@ impl<D: Dim> ForceStage<D> for AnchorSprings<D> {
         Ok(())
     }
 
-    fn add_stiffness(&mut self, _: &Particles<D>, kt: &mut [f64], _: &mut [f64]) {
+    fn add_stiffness(&mut self, _: &Particles<D>, sums: &mut StiffnessSums) {
         for s in &self.springs {
-            kt[s.particle] += s.stiffness;
+            sums.translational[s.particle] += s.stiffness;
         }
     }
 

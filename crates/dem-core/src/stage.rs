@@ -10,6 +10,7 @@ use crate::dim::{Dim, Vector};
 use crate::error::StepError;
 use crate::particles::Particles;
 use crate::renumber::Renumbering;
+use crate::timestep::StiffnessSums;
 
 /// Force and moment accumulators, one entry per particle, zero before the stages add to them:
 /// the cycle zeroes them, unless the first stage does it itself as it goes
@@ -120,13 +121,14 @@ pub trait ForceStage<D: Dim> {
     /// `ctx.zero_forces`, zeroes the buffers first.
     fn accumulate(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError>;
 
-    /// Adds the stiffness this stage puts on each particle: translational (N/m) and rotational
-    /// (N m/rad), summed over its interactions, for the critical time step
-    /// dt = min(sqrt(m/k), sqrt(I/k_rot)). A stage that may create interactions later should
-    /// count them too, so that the estimate is conservative. It may refresh its own search
-    /// structures first (hence `&mut`), but must not change the forces it will produce.
-    fn add_stiffness(&mut self, particles: &Particles<D>, translational: &mut [f64], rotational: &mut [f64]) {
-        let _ = (particles, translational, rotational);
+    /// Adds the stiffness this stage puts on each particle, translational (N/m) and rotational
+    /// (N m/rad), and its dashpots' coefficients, summed over its interactions, for the
+    /// critical time step ([`crate::critical_time_step`]). A stage that may create
+    /// interactions later should count them too, so that the estimate is conservative. It may
+    /// refresh its own search structures first (hence `&mut`), but must not change the forces
+    /// it will produce.
+    fn add_stiffness(&mut self, particles: &Particles<D>, sums: &mut StiffnessSums) {
+        let _ = (particles, sums);
     }
 
     /// Called once a step, after the bodies have moved, before the next evaluation: for what
@@ -260,9 +262,9 @@ macro_rules! tuple_stage {
                 [$($name.field_time_step(p)),+].into_iter().flatten().reduce(f64::min)
             }
             #[allow(non_snake_case)]
-            fn add_stiffness(&mut self, p: &Particles<D>, kt: &mut [f64], kr: &mut [f64]) {
+            fn add_stiffness(&mut self, p: &Particles<D>, sums: &mut StiffnessSums) {
                 let ($($name,)+) = self;
-                $($name.add_stiffness(p, kt, kr);)+
+                $($name.add_stiffness(p, sums);)+
             }
             #[allow(non_snake_case)]
             fn energy(&self) -> StageEnergy {
@@ -317,8 +319,8 @@ impl<D: Dim, S: ForceStage<D> + ?Sized> ForceStage<D> for Box<S> {
     fn accumulate(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
         (**self).accumulate(ctx, out)
     }
-    fn add_stiffness(&mut self, p: &Particles<D>, kt: &mut [f64], kr: &mut [f64]) {
-        (**self).add_stiffness(p, kt, kr)
+    fn add_stiffness(&mut self, p: &Particles<D>, sums: &mut StiffnessSums) {
+        (**self).add_stiffness(p, sums)
     }
     fn after_motion(&mut self, ctx: &MotionContext<'_, D>) -> Result<(), StepError> {
         (**self).after_motion(ctx)

@@ -41,9 +41,10 @@ mod sums;
 pub(crate) use sums::Deferred;
 use sums::{PairLoads, ShardColumns, ShardSums};
 
-use crate::law::{ContactInput, ContactLanes, ContactLaw, ContactOutput};
+use crate::law::{touch_window, touch_window_lanes, ContactInput, ContactLanes, ContactLaw, ContactOutput};
 use crate::pairs::PairTable;
 use crate::stage::ContactSettings;
+use crate::table::UNKNOWN_VELOCITY;
 #[cfg(target_arch = "x86_64")]
 use dem_core::lanes::{Avx2, Avx512};
 use dem_core::lanes::{F64s, Isa, Lanes, Mask, Simd, LANES};
@@ -62,6 +63,34 @@ pub(crate) struct PairKernel<'a, D: Dim, L: ContactLaw<D>> {
     pub step: u64,
     /// The lane instruction set when pairs are evaluated with vector instructions.
     pub simd: Option<Isa>,
+    /// When the law reads the velocity at t: the factor f of its extrapolation from the
+    /// normal velocities of this evaluation and the last, v_n + f (v_n - v_n,last)
+    /// ([`extrapolation_factor`]); the table then keeps each pair's last normal velocity.
+    pub extrapolation: Option<f64>,
+}
+
+/// The factor f in v(t) = v(t - dt/2) + f (v(t - dt/2) - v(t - 3 dt/2)) at evaluation `step`:
+/// 1/2 for equal steps (the last relative acceleration times dt/2: the modified velocity
+/// Verlet's predictor with lambda = 1/2, Groot & Warren 1997, J. Chem. Phys. 107:4423); 1 at
+/// step 1, whose last velocities (step 0's) were at t, half a step back; 0 at step 0, whose
+/// velocities are at t already.
+pub(crate) fn extrapolation_factor(step: u64) -> f64 {
+    match step {
+        0 => 0.0,
+        1 => 1.0,
+        _ => 0.5,
+    }
+}
+
+/// The normal velocity at t from the half-step one `vn` and the kept last one `last`
+/// ([`UNKNOWN_VELOCITY`]: `vn` itself), with factor `f`.
+#[inline(always)]
+pub(crate) fn extrapolate(vn: f64, last: f64, f: f64) -> f64 {
+    if last == UNKNOWN_VELOCITY {
+        vn
+    } else {
+        vn + (vn - last) * f
+    }
 }
 
 /// How many pairs ahead of the batch in hand the lane kernel prefetches the pair streams.
@@ -114,7 +143,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         (i, j): (u32, u32),
         state: &mut L::State,
         touching: &mut bool,
-        force: Option<&mut D::Vector>,
+        (force, last): (Option<&mut D::Vector>, Option<&mut f64>),
         energy: &mut StageEnergy,
     ) -> Result<Option<PairLoads<D>>, StepError> {
         let p = self.particles;
@@ -128,6 +157,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
         let dist2 = d.norm_squared();
         if dist2 >= reach * reach {
             separate(state, touching, force);
+            if let Some(last) = last {
+                *last = UNKNOWN_VELOCITY;
+            }
             return Ok(None);
         }
         let (v, w, m) = (p.velocity(), p.angular_velocity(), p.mass());
@@ -145,6 +177,14 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             if L::ROLLING {
                 relative_spin = w[j] - w[i];
             }
+        }
+        let mut vn_now = rel.dot(normal);
+        let mut window = (1.0, 1.0);
+        if let (Some(f), Some(last)) = (self.extrapolation, last) {
+            let vn = vn_now;
+            vn_now = extrapolate(vn, *last, f);
+            window = touch_window(overlap, vn_now, *last == UNKNOWN_VELOCITY, self.dt);
+            *last = vn;
         }
         let smaller = r[i].min(r[j]);
         if overlap > self.settings.max_overlap_fraction * smaller {
@@ -164,6 +204,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             normal,
             overlap,
             relative_velocity: rel,
+            normal_velocity_at_t: vn_now,
+            touch_before: window.0,
+            touch_after: window.1,
             relative_spin,
             effective_radius: r[i] * r[j] / reach,
             effective_mass: m[i] * m[j] / (m[i] + m[j]),
@@ -207,7 +250,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 (i, j),
                 &mut c.state[k],
                 &mut c.touching[k],
-                c.force.get_mut(k),
+                (c.force.get_mut(k), c.velocity.get_mut(k)),
                 &mut energy,
             )?;
             let loads = touch.unwrap_or((D::Vector::ZERO, D::Angular::ZERO, D::Angular::ZERO));
@@ -226,7 +269,12 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
     /// The geometry and kinematics of pairs `(i[l], j[l])`, as [`Self::contact`] computes
     /// them for one pair.
     #[inline(always)]
-    fn geometry<const PERIODIC: bool, T: Simd>(&self, t: T, pairs: &[(u32, u32); LANES]) -> PairGeometry<D, T> {
+    fn geometry<const PERIODIC: bool, T: Simd>(
+        &self,
+        t: T,
+        pairs: &[(u32, u32); LANES],
+        last: Option<F64s<T>>,
+    ) -> PairGeometry<D, T> {
         let p = self.particles;
         let (x, r, v, m) = (p.position(), p.radius(), p.velocity(), p.mass());
         let at = t.pair_indices(pairs, x.len());
@@ -250,6 +298,15 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             let (wi, wj) = (AngularLanes::<D, T>::gather(w, i), AngularLanes::<D, T>::gather(w, j));
             rel = rel - D::spin_velocity_lanes(wi * lever.0 + wj * lever.1, normal);
         }
+        let vn = rel.dot(normal);
+        let mut vn_now = vn;
+        let (mut before, mut after) = (t.splat(1.0), t.splat(1.0));
+        if let (Some(f), Some(last)) = (self.extrapolation, last) {
+            // extrapolate() in every lane; a pair whose last velocity is unknown was apart.
+            let new = last.eq(t.splat(UNKNOWN_VELOCITY));
+            vn_now = new.select(vn, vn + (vn - last) * t.splat(f));
+            (before, after) = touch_window_lanes(t, overlap, vn_now, new, self.dt);
+        }
         let (mi, mj) = (F64s::gather(m, i), F64s::gather(m, j));
         PairGeometry {
             touch: !dist2.ge(reach * reach),
@@ -257,6 +314,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 normal,
                 overlap,
                 relative_velocity: rel,
+                normal_velocity_at_t: vn_now,
+                touch_before: before,
+                touch_after: after,
                 effective_radius: ri * rj / reach,
                 effective_mass: mi * mj / (mi + mj),
                 dt: self.dt,
@@ -291,7 +351,15 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 Err(_) => std::array::from_fn(|l| batch[lane(l)]),
             };
             prefetch_batch(t, c, start + PREFETCH_AHEAD);
-            let g = self.geometry::<PERIODIC, T>(t, &pairs);
+            let last = self.extrapolation.map(|_| {
+                if len == LANES {
+                    F64s::load(t, c.velocity, start)
+                } else {
+                    t.from_fn(|l| c.velocity[start + lane(l)])
+                }
+            });
+            let g = self.geometry::<PERIODIC, T>(t, &pairs, last);
+            let vn = g.input.relative_velocity.dot(g.input.normal);
             let params = if self.params.materials() == 1 {
                 [self.params.get(0, 0); LANES]
             } else {
@@ -334,6 +402,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                     }
                 };
                 c.touching[start..start + LANES].fill(true);
+                if !c.velocity.is_empty() {
+                    vn.store_at(c.velocity, start);
+                }
                 if TRACK {
                     for l in 0..LANES {
                         book_terms(&mut energy, strain[l], friction[l], viscous[l]);
@@ -345,9 +416,13 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             }
             let force = out.force.to_lanes();
             let state = copies.expect("a batch that is not whole works on copies");
+            let vn = vn.to_array();
             for (l, &(i, j)) in batch.iter().enumerate() {
                 let (k, i, j) = (start + l, i as usize, j as usize);
                 let touches = g.touch.test(l);
+                if let Some(kept) = c.velocity.get_mut(k) {
+                    *kept = if touches { vn[l] } else { UNKNOWN_VELOCITY };
+                }
                 if !touches {
                     separate(&mut c.state[k], &mut c.touching[k], c.force.get_mut(k));
                 } else {

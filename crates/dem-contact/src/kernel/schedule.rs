@@ -29,6 +29,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             &mut table.touching[..],
             &mut table.force[..],
         );
+        let mut velocity = &mut table.normal_velocity[..];
         let mut def_force = &mut deferred.force[..];
         let mut def_moment = &mut deferred.moment[..];
         let mut of = &mut out.force[..];
@@ -46,6 +47,9 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
             // The force column is empty when forces are not recorded.
             let (f, rest) = cut(std::mem::take(&mut force), np);
             force = rest;
+            // So is the velocity column unless the law extrapolates velocities.
+            let (v, rest) = cut(std::mem::take(&mut velocity), np);
+            velocity = rest;
             let (df, rest) = std::mem::take(&mut def_force).split_at_mut(nc);
             def_force = rest;
             let (dm, rest) = cut(std::mem::take(&mut def_moment), nc);
@@ -59,6 +63,7 @@ impl<D: Dim, L: ContactLaw<D>> PairKernel<'_, D, L> {
                 state: s,
                 touching: t,
                 force: f,
+                velocity: v,
                 sums: SumColumns {
                     first: b * size,
                     deferred_force: df,

@@ -221,6 +221,8 @@ pub(super) struct ShardColumns<'t, D: Dim, S> {
     pub(super) state: &'t mut [S],
     pub(super) touching: &'t mut [bool],
     pub(super) force: &'t mut [D::Vector],
+    /// The pairs' kept normal velocities (empty unless the law extrapolates them).
+    pub(super) velocity: &'t mut [f64],
     pub(super) sums: SumColumns<'t, D>,
 }
 

@@ -41,20 +41,11 @@ impl<D: Dim> World<D> {
 
     /// The critical time step from the stiffness the stages report now, with the safety factor.
     pub fn estimate_time_step<S: ForceStage<D>>(&mut self, stages: &mut S) -> Option<f64> {
-        let n = self.particles.len();
-        self.stiffness_t.clear();
-        self.stiffness_t.resize(n, 0.0);
-        self.stiffness_r.clear();
-        self.stiffness_r.resize(n, 0.0);
-        stages.add_stiffness(&self.particles, &mut self.stiffness_t, &mut self.stiffness_r);
-        critical_time_step(
-            &self.particles.mass,
-            &self.particles.inertia,
-            &self.stiffness_t,
-            &self.stiffness_r,
-            self.config.rotation,
-        )
-        .map(|dt| dt * self.config.safety_factor)
+        self.stiffness.reset(self.particles.len());
+        stages.add_stiffness(&self.particles, &mut self.stiffness);
+        let p = &self.particles;
+        critical_time_step(&p.mass, &p.inertia, &self.stiffness, self.config.rotation)
+            .map(|dt| dt * self.config.safety_factor)
     }
 
     fn choose_time_step<S: ForceStage<D>>(&mut self, stages: &mut S) -> Result<Option<f64>, StepError> {

@@ -20,6 +20,7 @@ use crate::integrator::Integrator;
 use crate::particles::{Fixity, ParticleDesc, Particles};
 use crate::periodic::Periodic;
 use crate::stage::{ForceBuffers, ForceStage};
+use crate::timestep::StiffnessSums;
 use std::ops::Range;
 
 /// Particle state, settings, time and the integrator's own state.
@@ -48,10 +49,9 @@ pub struct World<D: Dim> {
     /// Sum over position updates since the stages were last evaluated of the largest distance
     /// a particle moved in each (m): a bound on how far any particle has moved since then.
     moved: f64,
+    /// The stages' stiffness and damping sums for the time-step estimate.
     #[cfg_attr(feature = "serde", serde(skip))]
-    stiffness_t: Vec<f64>,
-    #[cfg_attr(feature = "serde", serde(skip))]
-    stiffness_r: Vec<f64>,
+    stiffness: StiffnessSums,
     /// The stages' named energy terms, gathered at each booking.
     #[cfg_attr(feature = "serde", serde(skip))]
     energy_terms: Vec<EnergyTerm>,
@@ -78,8 +78,7 @@ impl<D: Dim> World<D> {
             integrator_ready: false,
             poisoned: None,
             moved: f64::INFINITY,
-            stiffness_t: Vec::new(),
-            stiffness_r: Vec::new(),
+            stiffness: StiffnessSums::default(),
             energy_terms: Vec::new(),
         })
     }

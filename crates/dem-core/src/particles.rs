@@ -337,7 +337,8 @@ impl<D: Dim> Particles<D> {
         }
     }
 
-    pub(crate) fn check_index(&self, index: usize) -> Result<(), InputError> {
+    /// Checks that `index` names a particle: [`InputError::NoSuchParticle`] otherwise.
+    pub fn check_index(&self, index: usize) -> Result<(), InputError> {
         if index < self.len() {
             Ok(())
         } else {

@@ -1,0 +1,22 @@
+//! Bonded particles: cement between grains that acts beside their contacts, carries force
+//! and moment, and breaks (Potyondy & Cundall 2004, IJRMMS 41:1329).
+//!
+//! A [`BondStage`] holds bonds in a table of its own and runs in the calculation cycle beside
+//! dem-contact's contact stage, as a tuple `(contacts, bonds)`: the force of a bonded pair is
+//! its contact (compression only) plus its bond. The bond's law is a trait ([`BondLaw`]);
+//! [`ParallelBond`] is the parallel bond, and a law written outside this crate plugs in
+//! unchanged. Every break is recorded ([`BondBreak`]: time, place, mode, particles, energy),
+//! the model's acoustic emission, and its energy is booked in the ledger as "bond breakage".
+//!
+//! Sign conventions are dem-core's; the bond's normal force is compression positive, as the
+//! contacts'. In 2D the cement is a rectangle of unit thickness ([`Patch`]).
+
+mod geometry;
+mod law;
+mod parallel;
+mod stage;
+
+pub use geometry::Patch;
+pub use law::{BondInput, BondLaw, BondOutput, BondStiffness, BreakMode};
+pub use parallel::{ParallelBond, ParallelBondParams, ParallelBondState, ShearStrength};
+pub use stage::{BondBreak, BondStage};

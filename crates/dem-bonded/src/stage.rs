@@ -1,0 +1,392 @@
+//! The bond stage: a table of bonds, each between two particles, evaluated every step beside
+//! the contact stage, and the record of their breaks.
+//!
+//! A bond is installed (by genesis or by hand, [`BondStage::add_bond`]) and lives until it
+//! breaks, whether its particles overlap or not: the neighbour list neither creates nor ends
+//! it. The particles' ordinary contact goes on in the contact stage, so the force of a bonded
+//! pair is contact plus bond (PFC's parallel bond). Bonds are evaluated in table order on one
+//! thread, so results do not depend on the number of threads.
+
+use crate::law::{BondInput, BondLaw, BreakMode};
+use dem_core::{
+    Dim, EnergyKind, EnergyTerm, ForceBuffers, ForceStage, InputError, Interaction, Particles, Renumbering,
+    StageContext, StageEnergy, StepError, StiffnessSums, Vector,
+};
+
+/// One break: the model's acoustic emission.
+#[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(bound = ""))]
+pub struct BondBreak<D: Dim> {
+    /// Time of the evaluation at which it broke (s).
+    pub time: f64,
+    /// Steps taken before that evaluation.
+    pub step: u64,
+    /// The bond point (m).
+    pub point: D::Vector,
+    /// The bond's unit normal, from its first particle to its second.
+    pub normal: D::Vector,
+    /// Tension or shear.
+    pub mode: BreakMode,
+    /// The ids of the two particles ([`Particles::id`]).
+    pub particles: (usize, usize),
+    /// The radius of the bond's cement (m).
+    pub radius: f64,
+    /// The elastic energy the bond held as it broke (J), lost with it: halfway between what it
+    /// held at the last evaluation and at the one that found it broken (the break falls
+    /// between them), which keeps the energy ledger closed at second order in the step.
+    pub energy: f64,
+}
+
+/// Bonds between particles under the law `L`. See the module docs.
+#[derive(Clone, Debug)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(
+    feature = "serde",
+    serde(bound(
+        serialize = "L: serde::Serialize, L::Params: serde::Serialize, L::State: serde::Serialize",
+        deserialize = "L: serde::Deserialize<'de>, L::Params: serde::Deserialize<'de>, L::State: serde::Deserialize<'de>"
+    ))
+)]
+pub struct BondStage<D: Dim, L: BondLaw<D>> {
+    law: L,
+    /// A bond may join particles at most this far apart, surface to surface (m).
+    gap_tolerance: f64,
+    /// The particles of each bond by index, first < second, sorted and unique.
+    pairs: Vec<(u32, u32)>,
+    params: Vec<L::Params>,
+    state: Vec<L::State>,
+    /// The force each bond put on its second particle at the last evaluation.
+    force: Vec<D::Vector>,
+    breaks: Vec<BondBreak<D>>,
+    /// Elastic energy in the bonds now (J).
+    strain: f64,
+    /// Energy lost with broken bonds so far (J).
+    released: f64,
+}
+
+impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
+    /// A stage with no bonds, installing bonds only between particles that touch or overlap.
+    pub fn new(law: L) -> Self {
+        Self {
+            law,
+            gap_tolerance: 0.0,
+            pairs: Vec::new(),
+            params: Vec::new(),
+            state: Vec::new(),
+            force: Vec::new(),
+            breaks: Vec::new(),
+            strain: 0.0,
+            released: 0.0,
+        }
+    }
+
+    /// With bonds allowed across gaps up to `gap` (m, >= 0).
+    pub fn with_gap_tolerance(mut self, gap: f64) -> Result<Self, InputError> {
+        dem_core::non_negative("bond gap tolerance", gap)?;
+        self.gap_tolerance = gap;
+        Ok(self)
+    }
+
+    /// The law.
+    pub fn law(&self) -> &L {
+        &self.law
+    }
+
+    /// Installs a bond between particles `i` and `j` (indices) with `params`, carrying
+    /// nothing. Refused, with nothing changed, for a particle bonded to itself or missing, a
+    /// pair bonded already, particles farther apart than the gap tolerance (plus 1e-12 of the
+    /// smaller radius, for round-off), or parameters out of range.
+    pub fn add_bond(
+        &mut self,
+        particles: &Particles<D>,
+        i: usize,
+        j: usize,
+        params: L::Params,
+    ) -> Result<(), InputError> {
+        particles.check_index(i)?;
+        particles.check_index(j)?;
+        let refuse = |problem: String| InputError::Stage {
+            stage: "bonds",
+            item: format!("bond between particles {} and {}", particles.id(i), particles.id(j)),
+            problem,
+        };
+        if i == j {
+            return Err(refuse("a particle cannot be bonded to itself".into()));
+        }
+        self.law.validate(&params)?;
+        let r = particles.radius();
+        let gap = particles.separation(i, j).norm() - r[i] - r[j];
+        // Touching particles placed by arithmetic may lie a few ulps apart.
+        if gap > self.gap_tolerance + 1e-12 * r[i].min(r[j]) {
+            return Err(refuse(format!(
+                "the particles are {gap:e} m apart, beyond the gap tolerance of {:e} m",
+                self.gap_tolerance
+            )));
+        }
+        let pair = (i.min(j) as u32, i.max(j) as u32);
+        let at = match self.pairs.binary_search(&pair) {
+            Ok(_) => return Err(refuse("the pair is bonded already".into())),
+            Err(at) => at,
+        };
+        let (a, b) = (pair.0 as usize, pair.1 as usize);
+        self.pairs.insert(at, pair);
+        self.params.insert(at, params);
+        self.state.insert(at, self.law.new_state(&params, (r[a], r[b])));
+        self.force.insert(at, D::Vector::ZERO);
+        Ok(())
+    }
+
+    /// Number of bonds intact.
+    pub fn len(&self) -> usize {
+        self.pairs.len()
+    }
+
+    /// True when no bond is intact.
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
+    /// The bonds intact: their particles (indices), parameters and states.
+    pub fn bonds(&self) -> impl Iterator<Item = ((usize, usize), &L::Params, &L::State)> {
+        (self.pairs.iter().zip(&self.params).zip(&self.state)).map(|((&(i, j), p), s)| ((i as usize, j as usize), p, s))
+    }
+
+    /// Every break so far, in the order they happened.
+    pub fn breaks(&self) -> &[BondBreak<D>] {
+        &self.breaks
+    }
+
+    /// Energy lost with the bonds broken so far (J).
+    pub fn released_energy(&self) -> f64 {
+        self.released
+    }
+
+    /// The breaks as CSV: a header, then one line per break.
+    pub fn breaks_csv(&self) -> String {
+        let mut out = String::from("time,step,x,y,z,nx,ny,nz,mode,first_id,second_id,radius,energy\n");
+        for b in &self.breaks {
+            let (p, n) = (D::to_3d(b.point), D::to_3d(b.normal));
+            out.push_str(&format!(
+                "{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
+                b.time,
+                b.step,
+                p.x,
+                p.y,
+                p.z,
+                n.x,
+                n.y,
+                n.z,
+                b.mode.name(),
+                b.particles.0,
+                b.particles.1,
+                b.radius,
+                b.energy
+            ));
+        }
+        out
+    }
+
+    /// The normal, bond point and lever arms of bond `(i, j)`: the point lies on the line of
+    /// centres, midway across the gap (or overlap), at R_i + g/2 from the first centre.
+    fn frame(p: &Particles<D>, (i, j): (usize, usize)) -> (D::Vector, f64, (f64, f64)) {
+        let d = p.separation(i, j);
+        let dist = d.norm();
+        let normal = if dist > 0.0 { d * (1.0 / dist) } else { D::unit(0) };
+        let r = p.radius();
+        let gap = dist - r[i] - r[j];
+        (normal, gap, (r[i] + 0.5 * gap, r[j] + 0.5 * gap))
+    }
+}
+
+impl<D: Dim, L: BondLaw<D> + dem_core::FormatName> dem_core::FormatName for BondStage<D, L> {
+    /// `bonds<2d, parallel-bond>`: the dimension's and the law's names.
+    fn format_name() -> String {
+        format!("bonds<{}, {}>", D::format_name(), L::format_name())
+    }
+}
+
+impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
+    /// Each bond in table order: its kinematics, the law, and its force and couple on both
+    /// particles (the moment of the force about each centre through the lever arms);
+    /// broken bonds are recorded and removed, their force not applied.
+    fn accumulate(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
+        let p = ctx.particles;
+        let (x, v, w) = (p.position(), p.velocity(), p.angular_velocity());
+        let mut strain = 0.0;
+        let mut gone = Vec::new();
+        for k in 0..self.pairs.len() {
+            let (i, j) = (self.pairs[k].0 as usize, self.pairs[k].1 as usize);
+            let (normal, gap, (li, lj)) = Self::frame(p, (i, j));
+            let mut rel = v[j] - v[i];
+            let mut spin = D::Angular::ZERO;
+            if ctx.rotation {
+                rel -= D::spin_velocity(w[i] * li + w[j] * lj, normal);
+                spin = w[j] - w[i];
+            }
+            let input = BondInput {
+                normal,
+                gap,
+                relative_velocity: rel,
+                relative_spin: spin,
+                radii: (p.radius()[i], p.radius()[j]),
+                dt: ctx.dt,
+            };
+            let before = self.state[k];
+            let res = self.law.force(&self.params[k], &input, &mut self.state[k]);
+            if let Some(mode) = res.broken {
+                // It broke between the last evaluation and this one: in the ledger's
+                // half-step accounting, with the energy halfway between the two.
+                let held = 0.5 * (self.law.strain_energy(&self.params[k], &before) + res.strain_energy);
+                self.breaks.push(BondBreak {
+                    time: ctx.time,
+                    step: ctx.step,
+                    point: x[i] + normal * li,
+                    normal,
+                    mode,
+                    particles: (p.id(i), p.id(j)),
+                    radius: self.law.radius(&self.state[k]),
+                    energy: held,
+                });
+                self.released += held;
+                gone.push(k);
+                continue;
+            }
+            strain += res.strain_energy;
+            self.force[k] = res.force;
+            out.force[j] += res.force;
+            out.force[i] -= res.force;
+            if ctx.rotation {
+                // arm_i = l_i n, arm_j = -l_j n: arm x F from the one product n x F.
+                let nf = D::cross(normal, res.force);
+                out.moment[i] += nf * -li - res.moment;
+                out.moment[j] += nf * -lj + res.moment;
+            }
+        }
+        self.strain = strain;
+        if !gone.is_empty() {
+            self.remove(&gone);
+        }
+        Ok(())
+    }
+
+    fn add_stiffness(&mut self, p: &Particles<D>, sums: &mut StiffnessSums) {
+        for k in 0..self.pairs.len() {
+            let (i, j) = (self.pairs[k].0 as usize, self.pairs[k].1 as usize);
+            let (_, _, (li, lj)) = Self::frame(p, (i, j));
+            let s = self.law.stiffness(&self.params[k], &self.state[k]);
+            for (a, arm) in [(i, li), (j, lj)] {
+                sums.translational[a] += s.translational;
+                sums.rotational[a] += s.rotational + s.shear * arm * arm;
+            }
+        }
+    }
+
+    fn energy(&self) -> StageEnergy {
+        StageEnergy {
+            strain: self.strain,
+            ..StageEnergy::default()
+        }
+    }
+
+    fn energy_terms(&self, out: &mut Vec<EnergyTerm>) {
+        out.push(EnergyTerm {
+            name: "bond breakage",
+            kind: EnergyKind::Dissipated,
+            value: self.released,
+        });
+    }
+
+    fn force_magnitude_sum(&self) -> Result<f64, InputError> {
+        Ok(self.force.iter().map(|f| 2.0 * f.norm()).sum())
+    }
+
+    /// Every intact bond, at its bond point, with the force it put on its second particle at
+    /// the last evaluation.
+    fn interactions(&self, p: &Particles<D>, each: &mut dyn FnMut(Interaction<D>)) -> Result<(), InputError> {
+        for (k, &(i, j)) in self.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let (normal, _, (li, _)) = Self::frame(p, (i, j));
+            each(Interaction {
+                first: Some(i),
+                second: j,
+                point: p.position()[i] + normal * li,
+                normal,
+                force: self.force[k],
+            });
+        }
+        Ok(())
+    }
+
+    fn check_consistency(&self, p: &Particles<D>) -> Result<(), InputError> {
+        let n = self.pairs.len();
+        let bad = |detail: String| InputError::InvalidShape {
+            what: "bond table",
+            detail,
+        };
+        if self.params.len() != n || self.state.len() != n || self.force.len() != n {
+            return Err(bad(format!("{n} bonds but columns of other lengths")));
+        }
+        if let Some(w) = self.pairs.windows(2).find(|w| w[0] >= w[1]) {
+            return Err(bad(format!("bonds not sorted: {:?} before {:?}", w[0], w[1])));
+        }
+        if let Some(b) = self.pairs.iter().find(|b| b.0 >= b.1 || b.1 as usize >= p.len()) {
+            return Err(bad(format!("bond {b:?} with {} particles", p.len())));
+        }
+        self.params.iter().try_for_each(|q| self.law.validate(q))
+    }
+
+    fn can_renumber(&self) -> bool {
+        true
+    }
+
+    /// Moves every bond to its particles' new indices, turning the state of a bond whose
+    /// order reversed ([`BondLaw::exchange_bodies`]), and sorts the table again.
+    fn renumber(&mut self, map: &Renumbering) {
+        let mut moved: Vec<((u32, u32), usize, bool)> = (self.pairs.iter().enumerate())
+            .map(|(k, &(i, j))| {
+                let (a, b) = (map.new_index(i), map.new_index(j));
+                ((a.min(b), a.max(b)), k, a > b)
+            })
+            .collect();
+        moved.sort_unstable_by_key(|m| m.0);
+        let mut state = Vec::with_capacity(moved.len());
+        for &(_, k, reversed) in &moved {
+            let mut s = self.state[k];
+            if reversed {
+                self.law.exchange_bodies(&mut s);
+            }
+            state.push(s);
+        }
+        self.params = moved.iter().map(|m| self.params[m.1]).collect();
+        self.force = moved
+            .iter()
+            .map(|m| if m.2 { -self.force[m.1] } else { self.force[m.1] })
+            .collect();
+        self.pairs = moved.into_iter().map(|m| m.0).collect();
+        self.state = state;
+    }
+}
+
+impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
+    /// Drops the bonds at table positions `gone` (increasing) from every column.
+    fn remove(&mut self, gone: &[usize]) {
+        let mut next = gone.iter().peekable();
+        let mut k = 0;
+        for j in 0..self.pairs.len() {
+            if next.peek() == Some(&&j) {
+                next.next();
+                continue;
+            }
+            self.pairs[k] = self.pairs[j];
+            self.params[k] = self.params[j];
+            self.state[k] = self.state[j];
+            self.force[k] = self.force[j];
+            k += 1;
+        }
+        self.pairs.truncate(k);
+        self.params.truncate(k);
+        self.state.truncate(k);
+        self.force.truncate(k);
+    }
+}

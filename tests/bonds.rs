@@ -1,0 +1,344 @@
+//! One parallel bond, checked exactly: where it breaks in tension, bending, shear and twist
+//! (2D and 3D, to 1e-9 relative), its stiffness in tension and, with the contact beside it,
+//! in compression; a pair moved as one rigid body carries nothing; a broken bond leaves the
+//! pair as if it had never been bonded.
+
+use dem::bonded::{BondInput, BondLaw, BondStage, BreakMode, ParallelBond, ParallelBondParams, Patch};
+use dem::prelude::*;
+use std::f64::consts::PI;
+
+/// A scene of contacts and bonds.
+type Bonded<D> = Simulation<D, (ContactStage<D, LinearLaw>, BondStage<D, ParallelBond>)>;
+
+const R: f64 = 1e-3;
+const SIGMA_C: f64 = 100e6;
+const TAU_C: f64 = 60e6;
+const KN_BAR: f64 = 1e14;
+const KS_BAR: f64 = 4e13;
+
+fn params() -> ParallelBondParams {
+    ParallelBondParams::new(1.0, (KN_BAR, KS_BAR), (SIGMA_C, TAU_C)).unwrap()
+}
+
+/// One step of a fresh bond of two particles of radius R whose relative motion over the step
+/// (dt = 1 s) is `velocity` at the bond point and `spin`; whether it broke, and how.
+fn one_step<D: Dim>(velocity: D::Vector, spin: D::Angular) -> Option<BreakMode> {
+    let p = params();
+    let mut state = <ParallelBond as BondLaw<D>>::new_state(&ParallelBond, &p, (R, R));
+    let input = BondInput::<D> {
+        normal: D::unit(0),
+        gap: 0.0,
+        relative_velocity: velocity,
+        relative_spin: spin,
+        radii: (R, R),
+        dt: 1.0,
+    };
+    ParallelBond.force(&p, &input, &mut state).broken
+}
+
+/// The vector of magnitude `m` along axis `k`.
+fn along<V: Vector>(k: usize, m: f64) -> V {
+    let mut v = V::ZERO;
+    v.set(k, m);
+    v
+}
+
+/// Just below the load the bond breaks at (1 - 1e-9 of it), intact; just above, broken in
+/// `mode`. `motion(f)` is the relative motion of one step that loads it to `f` times that.
+fn breaks_exactly_at<D: Dim>(what: &str, mode: BreakMode, motion: impl Fn(f64) -> (D::Vector, D::Angular)) {
+    let (v, w) = motion(1.0 - 1e-9);
+    assert_eq!(one_step::<D>(v, w), None, "{} {what}: intact just below", D::NAME);
+    let (v, w) = motion(1.0 + 1e-9);
+    assert_eq!(one_step::<D>(v, w), Some(mode), "{} {what}: broken just above", D::NAME);
+}
+
+/// Pure tension breaks at F = sigma_c A (3D: 314.159 N), pure bending at M = sigma_c I / R
+/// (3D: 0.0785398 N m), pure shear at F = tau_c A, twist (3D) at M = tau_c J / R. A step of
+/// relative velocity v (dt = 1 s) loads the bond by kn_bar A v in tension, ks_bar A v in
+/// shear, kn_bar I w in bending and ks_bar J w in twist.
+fn strengths<D: Dim>() {
+    let patch = Patch::new::<D>(R);
+    let (a, i, j) = (patch.area, patch.inertia, patch.polar);
+    let tension = SIGMA_C * a;
+    let bending = SIGMA_C * i / R;
+    let shear = TAU_C * a;
+    if D::DIM == 3 {
+        assert!((tension - 314.159).abs() < 1e-3 && (bending - 0.0785398).abs() < 1e-7);
+    }
+    let spin_axis = D::ANGULAR_DOF - 1; // z in 2D, y in 3D: perpendicular to the normal x
+    breaks_exactly_at::<D>("tension", BreakMode::Tension, |f| {
+        (along(0, f * tension / (KN_BAR * a)), D::Angular::ZERO)
+    });
+    breaks_exactly_at::<D>("bending", BreakMode::Tension, |f| {
+        (D::Vector::ZERO, along(spin_axis, f * bending / (KN_BAR * i)))
+    });
+    breaks_exactly_at::<D>("shear", BreakMode::Shear, |f| {
+        (along(1, f * shear / (KS_BAR * a)), D::Angular::ZERO)
+    });
+    if D::DIM == 3 {
+        let twist = TAU_C * j / R;
+        breaks_exactly_at::<D>("twist", BreakMode::Shear, |f| {
+            (D::Vector::ZERO, along(0, f * twist / (KS_BAR * j)))
+        });
+    }
+    // Compression alone never breaks it.
+    assert_eq!(
+        one_step::<D>(along(0, -10.0 * tension / (KN_BAR * a)), D::Angular::ZERO),
+        None
+    );
+}
+
+#[test]
+fn one_bond_breaks_where_its_strengths_say_3d() {
+    strengths::<D3>();
+    let patch = Patch::new::<D3>(R);
+    assert!((patch.area - PI * R * R).abs() < 1e-20);
+}
+
+#[test]
+fn one_bond_breaks_where_its_strengths_say_2d() {
+    strengths::<D2>();
+}
+
+/// Two particles of radius R touching at x = 0, bonded, the first fixed, the second moved at
+/// the prescribed velocity `v` (and spin `w`), beside a linear contact of stiffness `kn`.
+fn pair<D: WallDim>(kn: f64, v: D::Vector, w: D::Angular, bonded: bool) -> Bonded<D> {
+    let config = WorldConfig::<D> {
+        time_step: TimeStep::FixedUnchecked(1e-9),
+        ..WorldConfig::default()
+    };
+    let mut world = World::new(config).unwrap();
+    let all = Fixity::all::<D>();
+    world
+        .add_particles([
+            ParticleDesc::<D>::with_density(along(0, -R), R, 2650.0).fixity(all),
+            ParticleDesc::<D>::with_density(along(0, R), R, 2650.0)
+                .fixity(all)
+                .velocity(v)
+                .angular_velocity(w),
+        ])
+        .unwrap();
+    let contacts = ContactStage::new(LinearLaw, PairTable::uniform(LinearParams::new(kn, kn, 0.5).unwrap()));
+    let mut bonds = BondStage::new(ParallelBond);
+    if bonded {
+        bonds.add_bond(world.particles(), 0, 1, params()).unwrap();
+    }
+    Simulation::new(world, (contacts, bonds))
+}
+
+/// The stage force on the moving particle and its position, at each of `steps` evaluations.
+fn loading<D: WallDim>(sim: &mut Bonded<D>, steps: usize) -> Vec<(f64, f64)> {
+    (0..steps)
+        .map(|_| {
+            let x = sim.world.particles().position()[1].get(0);
+            sim.step().unwrap();
+            (x, sim.world.stage_forces().force[1].get(0))
+        })
+        .collect()
+}
+
+/// Pulled apart, the pair's stiffness is the bond's, kn_bar A; pushed together it is the
+/// contact's and the bond's, kn + kn_bar A (to 1e-9, from the force and position differences
+/// of two evaluations: the incremental law counts the first step's motion at the first
+/// evaluation, a constant offset that differences remove).
+fn stiffness<D: WallDim>() {
+    let a = Patch::new::<D>(R).area;
+    let kn = 1e8;
+    let u = 1.0; // m/s: 1e-9 m a step (a million ulps of the positions), 1e-7 m after 100
+    for (sign, expected) in [(1.0, KN_BAR * a), (-1.0, kn + KN_BAR * a)] {
+        let mut sim = pair::<D>(kn, along(0, sign * u), D::Angular::ZERO, true);
+        let f = loading(&mut sim, 100);
+        let (first, last) = (f[10], f[99]);
+        let k = -(last.1 - first.1) / (last.0 - first.0);
+        assert!(
+            (k / expected - 1.0).abs() < 1e-9,
+            "{} sign {sign}: {k} against {expected}",
+            D::NAME
+        );
+    }
+}
+
+#[test]
+fn a_bonded_pair_is_as_stiff_as_its_bond_and_contact_3d() {
+    stiffness::<D3>();
+}
+
+#[test]
+fn a_bonded_pair_is_as_stiff_as_its_bond_and_contact_2d() {
+    stiffness::<D2>();
+}
+
+/// A bonded pair turned and carried as one rigid body (the state set to the exact rigid
+/// motion before each step: both centres on the turning line, velocities V + w x r, spins w)
+/// carries no force or moment, to round-off: below 1e-9 of what the same speed as a
+/// relative motion would load it with in one step.
+fn rigid_motion<D: WallDim>() {
+    let mut sim = pair::<D>(1e8, D::Vector::ZERO, D::Angular::ZERO, true);
+    let speed = 0.3; // m/s, translation
+    let omega = 50.0; // rad/s
+    let dt = sim.world.dt().max(1e-9);
+    for n in 0..200 {
+        let t = n as f64 * dt;
+        let angle = omega * t;
+        let dir = D::from_3d(glam::DVec3::new(angle.cos(), angle.sin(), 0.0));
+        let centre = D::from_3d(glam::DVec3::new(speed * t, 0.5 * speed * t, 0.0));
+        let drift = D::from_3d(glam::DVec3::new(speed, 0.5 * speed, 0.0));
+        let mut w = D::Angular::ZERO;
+        w.set(D::ANGULAR_DOF - 1, omega); // about z
+        for (i, side) in [(0, -1.0), (1, 1.0)] {
+            let r = dir * (side * R);
+            sim.world.set_position(i, centre + r).unwrap();
+            sim.world.set_velocity(i, drift + D::spin_velocity(w, r)).unwrap();
+            sim.world.set_angular_velocity(i, w).unwrap();
+        }
+        sim.step().unwrap();
+    }
+    let one_step = KN_BAR * Patch::new::<D>(R).area * speed * dt;
+    let state = sim.stages.1.bonds().next().unwrap().2;
+    let loads = state.normal_force.abs() + state.shear_force.norm() + state.bending.norm() / R + state.twist.abs() / R;
+    assert!(loads < 1e-9 * one_step, "{}: {loads:e} against {one_step:e}", D::NAME);
+}
+
+#[test]
+fn a_pair_moved_as_one_rigid_body_carries_nothing_3d() {
+    rigid_motion::<D3>();
+}
+
+#[test]
+fn a_pair_moved_as_one_rigid_body_carries_nothing_2d() {
+    rigid_motion::<D2>();
+}
+
+/// Pulled until its bond breaks in tension, the pair then steps bit for bit as the same
+/// state with no bond stage ever holding a bond; the break is recorded once, with the energy
+/// the bond held.
+fn broken_is_never_bonded<D: WallDim>() {
+    let mut sim = pair::<D>(1e8, along(0, 1.0), D::Angular::ZERO, true);
+    let mut steps = 0;
+    while sim.stages.1.breaks().is_empty() {
+        sim.step().unwrap();
+        steps += 1;
+        assert!(steps < 100_000, "it breaks");
+    }
+    let b = sim.stages.1.breaks()[0];
+    assert_eq!(
+        (b.mode, b.particles, sim.stages.1.len()),
+        (BreakMode::Tension, (0, 1), 0)
+    );
+    // It held sigma_c A, within one step's increment kn_bar A v dt.
+    let a = Patch::new::<D>(R).area;
+    let (tension, step) = (SIGMA_C * a, KN_BAR * a * 1.0 * sim.world.dt());
+    let held = (2.0 * KN_BAR * a * b.energy).sqrt();
+    assert!((held - tension).abs() < step, "{held} against {tension} +- {step}");
+    // Released: free the particle and push it back into contact.
+    sim.world.set_velocity(1, along(0, -1.0)).unwrap();
+    let mut never = pair::<D>(1e8, D::Vector::ZERO, D::Angular::ZERO, false);
+    never.world = sim.world.clone();
+    for _ in 0..2000 {
+        sim.step().unwrap();
+        never.step().unwrap();
+    }
+    assert!(sim.world.particles().position()[1].get(0) < R, "back in contact");
+    assert_eq!(sim.world.particles().position(), never.world.particles().position());
+    assert_eq!(sim.world.stage_forces().force, never.world.stage_forces().force);
+}
+
+#[test]
+fn a_broken_bond_leaves_the_pair_as_never_bonded_3d() {
+    broken_is_never_bonded::<D3>();
+}
+
+#[test]
+fn a_broken_bond_leaves_the_pair_as_never_bonded_2d() {
+    broken_is_never_bonded::<D2>();
+}
+
+/// A bonded pair pulled and bent through its break: 2N steps in one go equal N steps,
+/// a restart file, and N more, bit for bit (bonds, breaks and the contact table included).
+#[test]
+fn a_bonded_pair_restarts_bit_for_bit() {
+    let run = |sim: &mut Bonded<D3>, n| {
+        for _ in 0..n {
+            sim.step().unwrap();
+        }
+    };
+    let mut whole = pair::<D3>(1e8, along(0, 1.0), along(1, 200.0), true);
+    let mut halves = pair::<D3>(1e8, along(0, 1.0), along(1, 200.0), true);
+    run(&mut whole, 1600);
+    run(&mut halves, 800);
+    let bytes = dem::restart::save(&halves).unwrap();
+    let mut loaded: Bonded<D3> = dem::restart::load_simulation(&bytes).unwrap();
+    run(&mut loaded, 800);
+    assert_eq!(whole.stages.1.breaks(), loaded.stages.1.breaks());
+    assert_eq!(whole.stages.1.breaks().len(), 1, "broke once");
+    assert!(dem::restart::save(&whole).unwrap() == dem::restart::save(&loaded).unwrap());
+}
+
+/// The tip deflection of `n` rigid particles of radius `r` in a straight chain along x,
+/// touching, joined by bonds of shear stiffness k_s = ks_bar A and bending stiffness
+/// k_b = kn_bar I, the first clamped and a transverse force P on the last.
+///
+/// Statics (small rotations): bond k (k = 1..n-1, between particles k-1 and k, at
+/// x_k = (2k - 1) r) carries the shear force P and the moment M_k = P (x_tip - x_k),
+/// x_tip = 2 (n - 1) r. The particles' rotations add up the bonds' relative rotations,
+/// theta_k = theta_{k-1} + M_k / k_b (theta_0 = 0), and across each bond point the
+/// transverse displacement jumps by the shear spring's P / k_s, so that
+/// y_k = y_{k-1} + r (theta_{k-1} + theta_k) + P / k_s (y_0 = 0). The tip deflection is y_{n-1}.
+fn discrete_beam(n: usize, r: f64, force: f64, (shear, bending): (f64, f64)) -> f64 {
+    let tip = 2.0 * (n - 1) as f64 * r;
+    let (mut theta, mut y) = (0.0, 0.0);
+    for k in 1..n {
+        let moment = force * (tip - (2 * k - 1) as f64 * r);
+        let next = theta + moment / bending;
+        y += r * (theta + next) + force / shear;
+        theta = next;
+    }
+    y
+}
+
+/// A cantilever of 11 bonded spheres (or discs) of radius 1 cm, clamped at one end, a force
+/// of 1 N across the other, brought to rest with local damping: its tip deflection is the
+/// discrete beam's within 1e-4, well inside the 1% asked (measured 9.5e-6 in 3D, 2.1e-7 in
+/// 2D: the rest is the geometry's non-linearity and the solve ratio of 1e-9).
+fn cantilever<D: WallDim>() -> f64 {
+    let (r, n, force) = (0.01, 11, 1.0);
+    let p = ParallelBondParams::new(1.0, (1e11, 4e10), (1e12, 1e12)).unwrap();
+    let config = WorldConfig::<D> {
+        local_damping: 0.7,
+        ..WorldConfig::default()
+    };
+    let mut world = World::new(config).unwrap();
+    let chain = (0..n).map(|k| {
+        let d = ParticleDesc::<D>::with_density(along(0, 2.0 * r * k as f64), r, 2650.0);
+        if k == 0 {
+            d.fixity(Fixity::all::<D>())
+        } else {
+            d
+        }
+    });
+    world.add_particles(chain).unwrap();
+    world.set_applied_force(n - 1, along(1, force)).unwrap();
+    let mut bonds = BondStage::new(ParallelBond);
+    for k in 1..n {
+        bonds.add_bond(world.particles(), k - 1, k, p).unwrap();
+    }
+    let contacts = ContactStage::new(LinearLaw, PairTable::uniform(LinearParams::new(1e7, 1e7, 0.5).unwrap()));
+    let mut sim = Simulation::new(world, (contacts, bonds));
+    sim.solve_ratio(1e-9, 100, 2_000_000).unwrap();
+    let patch = Patch::new::<D>(r);
+    let exact = discrete_beam(n, r, force, (4e10 * patch.area, 1e11 * patch.inertia));
+    let tip = sim.world.particles().position()[n - 1].get(1);
+    let error = (tip / exact - 1.0).abs();
+    assert!(error < 1e-4, "{}: tip {tip:e} against {exact:e}", D::NAME);
+    error
+}
+
+#[test]
+fn a_bonded_cantilever_bends_as_the_discrete_beam_3d() {
+    cantilever::<D3>();
+}
+
+#[test]
+fn a_bonded_cantilever_bends_as_the_discrete_beam_2d() {
+    cantilever::<D2>();
+}

@@ -255,6 +255,7 @@ fn a_broken_bond_leaves_the_pair_as_never_bonded_2d() {
 
 /// A bonded pair pulled and bent through its break: 2N steps in one go equal N steps,
 /// a restart file, and N more, bit for bit (bonds, breaks and the contact table included).
+#[cfg(feature = "serde")]
 #[test]
 fn a_bonded_pair_restarts_bit_for_bit() {
     let run = |sim: &mut Bonded<D3>, n| {
@@ -341,4 +342,75 @@ fn a_bonded_cantilever_bends_as_the_discrete_beam_3d() {
 #[test]
 fn a_bonded_cantilever_bends_as_the_discrete_beam_2d() {
     cantilever::<D2>();
+}
+
+/// Bonds installed at every contact of a 4 x 4 square lattice of touching discs (24
+/// neighbour pairs; the diagonals, 0.83 R apart, only with a gap tolerance that reaches them:
+/// 18 more), with strengths drawn from seeded spreads: the same seed gives the same bonds bit
+/// for bit, another seed others; nothing is bonded twice; parameters out of range install
+/// nothing.
+#[test]
+fn bonds_at_every_contact_with_seeded_strengths() {
+    use dem::bonded::{Spread, StrengthSpread};
+    use rand::SeedableRng;
+    let mut world = World::new(WorldConfig::<D2>::default()).unwrap();
+    let lattice = (0..16).map(|k| {
+        ParticleDesc::<D2>::with_density(
+            DVec2::new((k % 4) as f64 * 2.0 * R, (k / 4) as f64 * 2.0 * R),
+            R,
+            2650.0,
+        )
+    });
+    world.add_particles(lattice).unwrap();
+    let spread = StrengthSpread::new(
+        Spread::Normal {
+            mean: SIGMA_C,
+            std_dev: 0.2 * SIGMA_C,
+        },
+        Spread::Weibull {
+            scale: TAU_C,
+            shape: 8.0,
+        },
+    )
+    .unwrap();
+    let install = |seed: u64, gap: f64| {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let mut bonds = BondStage::new(ParallelBond).with_gap_tolerance(gap).unwrap();
+        let n = bonds
+            .bond_all(world.particles(), |_, _| params().drawn(&spread, &mut rng))
+            .unwrap();
+        (n, bonds)
+    };
+    let (n, bonds) = install(3, 0.0);
+    assert_eq!((n, bonds.len()), (24, 24));
+    let strengths = |b: &BondStage<D2, ParallelBond>| b.bonds().map(|(_, p, _)| p.tensile_strength).collect::<Vec<_>>();
+    assert_eq!(
+        strengths(&bonds),
+        strengths(&install(3, 0.0).1),
+        "the same seed, the same bonds"
+    );
+    assert_ne!(strengths(&bonds), strengths(&install(4, 0.0).1));
+    assert!(strengths(&bonds).iter().all(|&s| s > 0.0 && s != SIGMA_C));
+    assert_eq!(install(3, 0.9 * R).0, 42, "with the diagonals");
+    let mut again = bonds.clone();
+    assert_eq!(
+        again.bond_all(world.particles(), |_, _| params()).unwrap(),
+        0,
+        "bonded already"
+    );
+    let mut fresh = BondStage::new(ParallelBond);
+    let bad = ParallelBondParams {
+        tensile_strength: -1.0,
+        ..params()
+    };
+    assert!(fresh.bond_all(world.particles(), |_, _| bad).is_err());
+    assert!(fresh.is_empty(), "nothing installed");
+    assert!(StrengthSpread::new(
+        Spread::Normal {
+            mean: -1.0,
+            std_dev: 1.0
+        },
+        Spread::Constant(1.0)
+    )
+    .is_err());
 }

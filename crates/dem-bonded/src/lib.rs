@@ -14,9 +14,11 @@
 mod geometry;
 mod law;
 mod parallel;
+mod spread;
 mod stage;
 
 pub use geometry::Patch;
 pub use law::{BondInput, BondLaw, BondOutput, BondStiffness, BreakMode};
-pub use parallel::{ParallelBond, ParallelBondParams, ParallelBondState, ShearStrength};
+pub use parallel::{ParallelBond, ParallelBondParams, ParallelBondState, ShearStrength, StrengthSpread};
+pub use spread::Spread;
 pub use stage::{BondBreak, BondStage};

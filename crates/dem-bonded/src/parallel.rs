@@ -3,7 +3,9 @@
 
 use crate::geometry::Patch;
 use crate::law::{BondInput, BondLaw, BondOutput, BondStiffness, BreakMode};
+use crate::spread::Spread;
 use dem_core::{finite, positive, Dim, InputError, Vector};
+use rand::Rng;
 
 /// The shear strength of the cement.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -125,6 +127,44 @@ impl ParallelBondParams {
             });
         }
         Ok(())
+    }
+}
+
+/// The scatter of the strengths of parallel bonds: each bond draws its tensile strength, and
+/// its shear strength (its cohesion under Mohr-Coulomb), from these.
+#[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct StrengthSpread {
+    /// Tensile strength sigma_c (Pa).
+    pub tensile: Spread,
+    /// Shear strength tau_c, or cohesion c under Mohr-Coulomb (Pa).
+    pub shear: Spread,
+}
+
+impl StrengthSpread {
+    /// Checked spreads.
+    pub fn new(tensile: Spread, shear: Spread) -> Result<Self, InputError> {
+        tensile.validate("bond tensile strength")?;
+        shear.validate("bond shear strength")?;
+        Ok(Self { tensile, shear })
+    }
+}
+
+impl ParallelBondParams {
+    /// These parameters with strengths drawn from `spread`: tensile strength, then shear
+    /// strength (or cohesion), in that order from `rng`.
+    pub fn drawn<R: Rng + ?Sized>(&self, spread: &StrengthSpread, rng: &mut R) -> Self {
+        let mut p = *self;
+        p.tensile_strength = spread.tensile.sample(rng);
+        let shear = spread.shear.sample(rng);
+        p.shear_strength = match p.shear_strength {
+            ShearStrength::Constant(_) => ShearStrength::Constant(shear),
+            ShearStrength::MohrCoulomb { friction_angle, .. } => ShearStrength::MohrCoulomb {
+                cohesion: shear,
+                friction_angle,
+            },
+        };
+        p
     }
 }
 

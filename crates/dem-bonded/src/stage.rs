@@ -137,6 +137,66 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         Ok(())
     }
 
+    /// Installs a bond between every pair of round particles at most the gap tolerance apart,
+    /// surface to surface, and not bonded yet, each with the parameters `params(i, j)` gives,
+    /// called in pair order (so that a seeded draw inside it is reproducible). Returns how
+    /// many were installed. Refused, with nothing installed, when any parameters are out of
+    /// range.
+    pub fn bond_all(
+        &mut self,
+        particles: &Particles<D>,
+        mut params: impl FnMut(usize, usize) -> L::Params,
+    ) -> Result<usize, InputError> {
+        let (x, r) = (particles.position(), particles.radius());
+        let rmax = particles.max_radius();
+        if rmax == 0.0 {
+            return Ok(0);
+        }
+        let slack = 1e-12 * rmax;
+        let mut grid = dem_core::grid::CellGrid::new();
+        grid.build(x, 2.0 * rmax + self.gap_tolerance + slack, particles.periodic())?;
+        let mut near = Vec::new();
+        grid.pairs_within(x, r, self.gap_tolerance + slack, &mut near);
+        let new: Vec<((u32, u32), L::Params)> = near
+            .into_iter()
+            .filter(|&(i, j)| r[i as usize] > 0.0 && r[j as usize] > 0.0 && self.pairs.binary_search(&(i, j)).is_err())
+            .map(|(i, j)| ((i, j), params(i as usize, j as usize)))
+            .collect();
+        new.iter().try_for_each(|(_, p)| self.law.validate(p))?;
+        let count = new.len();
+        let old = std::mem::take(&mut self.pairs);
+        let (old_params, old_state, old_force) = (
+            std::mem::take(&mut self.params),
+            std::mem::take(&mut self.state),
+            std::mem::take(&mut self.force),
+        );
+        let mut added = new.into_iter().peekable();
+        let mut kept = old.into_iter().zip(old_params).zip(old_state).zip(old_force).peekable();
+        loop {
+            let take_new = match (kept.peek(), added.peek()) {
+                (Some((((a, _), _), _)), Some((b, _))) => b < a,
+                (None, Some(_)) => true,
+                (_, None) => false,
+            };
+            if take_new {
+                let ((i, j), p) = added.next().expect("peeked");
+                let radii = (r[i as usize], r[j as usize]);
+                self.pairs.push((i, j));
+                self.state.push(self.law.new_state(&p, radii));
+                self.params.push(p);
+                self.force.push(D::Vector::ZERO);
+            } else if let Some((((pair, p), s), f)) = kept.next() {
+                self.pairs.push(pair);
+                self.params.push(p);
+                self.state.push(s);
+                self.force.push(f);
+            } else {
+                break;
+            }
+        }
+        Ok(count)
+    }
+
     /// Number of bonds intact.
     pub fn len(&self) -> usize {
         self.pairs.len()

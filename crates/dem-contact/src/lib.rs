@@ -52,12 +52,12 @@ pub use dashpot::Dashpot;
 pub use filter::{AllPairs, PairFilter};
 pub use hertz::{ElasticMaterial, HertzMindlin, HertzParams};
 pub use law::{
-    update_shear_force, update_shear_force_lanes, ContactInput, ContactLanes, ContactLaw, ContactOutput, OutputLanes,
-    Stiffness,
+    touch_window, touch_window_lanes, update_shear_force, update_shear_force_lanes, ContactInput, ContactLanes,
+    ContactLaw, ContactOutput, OutputLanes, Stiffness,
 };
 pub use linear::{LinearLaw, LinearParams, ShearForce};
 pub use pairs::PairTable;
 pub use rolling::{RollingLinearLaw, RollingParams, RollingState};
 pub use stage::{ContactSettings, ContactStage, TouchingPairs};
-pub use table::{ContactTable, ForceRecord};
+pub use table::{ContactTable, ForceRecord, UNKNOWN_VELOCITY};
 pub use wall::{wall_distance, Wall2, Wall3, WallDim};

@@ -414,3 +414,45 @@ fn bonds_at_every_contact_with_seeded_strengths() {
     )
     .is_err());
 }
+
+/// A bonded lattice of 6400 discs (two shards), shaken by seeded random velocities hard
+/// enough to break bonds, stepped on one and on two threads: the same bits (positions, forces,
+/// the break record).
+#[test]
+fn bonds_give_the_same_bits_on_any_thread_count() {
+    use rand::{RngExt, SeedableRng};
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            let mut world = World::new(WorldConfig::<D2>::default()).unwrap();
+            let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+            let side = 80;
+            let discs: Vec<_> = (0..side * side)
+                .map(|k| {
+                    let x = DVec2::new((k % side) as f64 * 2.0 * R, (k / side) as f64 * 2.0 * R);
+                    let v = DVec2::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+                    ParticleDesc::<D2>::with_density(x, R, 2650.0).velocity(v * 2.0)
+                })
+                .collect();
+            world.add_particles(discs).unwrap();
+            let mut bonds = BondStage::new(ParallelBond);
+            bonds.bond_all(world.particles(), |_, _| params()).unwrap();
+            let contacts = ContactStage::new(LinearLaw, PairTable::uniform(LinearParams::new(1e8, 1e8, 0.5).unwrap()));
+            let mut sim = Simulation::new(world, (contacts, bonds));
+            sim.run(300).unwrap();
+            let p = sim.world.particles();
+            (
+                p.position().to_vec(),
+                sim.world.stage_forces().force.clone(),
+                sim.stages.1.breaks().to_vec(),
+            )
+        })
+    };
+    let (one, two) = (run(1), run(2));
+    assert!(
+        !one.2.is_empty() && one.2.len() < 2 * 80 * 79,
+        "some bonds broke: {}",
+        one.2.len()
+    );
+    assert!(one == two, "1 and 2 threads differ");
+}

@@ -4,10 +4,13 @@
 //! A bond is installed (by genesis or by hand, [`BondStage::add_bond`]) and lives until it
 //! breaks, whether its particles overlap or not: the neighbour list neither creates nor ends
 //! it. The particles' ordinary contact goes on in the contact stage, so the force of a bonded
-//! pair is contact plus bond (PFC's parallel bond). Bonds are evaluated in table order on one
-//! thread, so results do not depend on the number of threads.
+//! pair is contact plus bond (PFC's parallel bond). The bonds' terms are summed over the
+//! particles' shards ([`dem_core::shards`]), on rayon's threads with dem-core's `parallel`
+//! feature, with the same bits on any number of threads; breaks are then recorded in table
+//! order.
 
 use crate::law::{BondInput, BondLaw, BreakMode};
+use dem_core::shards::Shards;
 use dem_core::{
     Dim, EnergyKind, EnergyTerm, ForceBuffers, ForceStage, InputError, Interaction, Particles, Renumbering,
     StageContext, StageEnergy, StepError, StiffnessSums, Vector,
@@ -55,14 +58,51 @@ pub struct BondStage<D: Dim, L: BondLaw<D>> {
     /// The particles of each bond by index, first < second, sorted and unique.
     pairs: Vec<(u32, u32)>,
     params: Vec<L::Params>,
-    state: Vec<L::State>,
-    /// The force each bond put on its second particle at the last evaluation.
-    force: Vec<D::Vector>,
+    slots: Vec<Slot<L::State, D::Vector>>,
     breaks: Vec<BondBreak<D>>,
     /// Elastic energy in the bonds now (J).
     strain: f64,
     /// Energy lost with broken bonds so far (J).
     released: f64,
+    /// The index of the bonds' terms that cross shards, for sums with the same bits on any
+    /// number of threads; rebuilt when the table or the particle count changes.
+    #[cfg_attr(feature = "serde", serde(skip))]
+    shards: Shards,
+    /// Counts the table's changes, for `shards`.
+    #[cfg_attr(feature = "serde", serde(skip))]
+    revision: u64,
+    /// Scratch: the shards' crossing terms and each particle's sum.
+    #[cfg_attr(feature = "serde", serde(skip))]
+    records: Vec<Load<D>>,
+    #[cfg_attr(feature = "serde", serde(skip))]
+    loads: Vec<Load<D>>,
+}
+
+/// One bond's state with what its last evaluation gave.
+#[derive(Copy, Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+struct Slot<S, V> {
+    state: S,
+    /// The force on the second particle (zero once broken).
+    force: V,
+    /// The elastic energy now (J).
+    energy: f64,
+    /// Set when it broke at the last evaluation, with the energy it held.
+    broken: Option<(BreakMode, f64)>,
+}
+
+/// What a bond puts on one of its particles: a force and a moment.
+#[derive(Copy, Clone, Debug, Default)]
+struct Load<D: Dim> {
+    force: D::Vector,
+    moment: D::Angular,
+}
+
+impl<D: Dim> std::ops::AddAssign for Load<D> {
+    fn add_assign(&mut self, o: Self) {
+        self.force += o.force;
+        self.moment += o.moment;
+    }
 }
 
 impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
@@ -73,11 +113,14 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
             gap_tolerance: 0.0,
             pairs: Vec::new(),
             params: Vec::new(),
-            state: Vec::new(),
-            force: Vec::new(),
+            slots: Vec::new(),
             breaks: Vec::new(),
             strain: 0.0,
             released: 0.0,
+            shards: Shards::default(),
+            revision: 0,
+            records: Vec::new(),
+            loads: Vec::new(),
         }
     }
 
@@ -132,8 +175,9 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         let (a, b) = (pair.0 as usize, pair.1 as usize);
         self.pairs.insert(at, pair);
         self.params.insert(at, params);
-        self.state.insert(at, self.law.new_state(&params, (r[a], r[b])));
-        self.force.insert(at, D::Vector::ZERO);
+        self.slots
+            .insert(at, Slot::new(self.law.new_state(&params, (r[a], r[b]))));
+        self.revision += 1;
         Ok(())
     }
 
@@ -165,16 +209,12 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         new.iter().try_for_each(|(_, p)| self.law.validate(p))?;
         let count = new.len();
         let old = std::mem::take(&mut self.pairs);
-        let (old_params, old_state, old_force) = (
-            std::mem::take(&mut self.params),
-            std::mem::take(&mut self.state),
-            std::mem::take(&mut self.force),
-        );
+        let (old_params, old_slots) = (std::mem::take(&mut self.params), std::mem::take(&mut self.slots));
         let mut added = new.into_iter().peekable();
-        let mut kept = old.into_iter().zip(old_params).zip(old_state).zip(old_force).peekable();
+        let mut kept = old.into_iter().zip(old_params).zip(old_slots).peekable();
         loop {
             let take_new = match (kept.peek(), added.peek()) {
-                (Some((((a, _), _), _)), Some((b, _))) => b < a,
+                (Some(((a, _), _)), Some((b, _))) => b < a,
                 (None, Some(_)) => true,
                 (_, None) => false,
             };
@@ -182,18 +222,17 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
                 let ((i, j), p) = added.next().expect("peeked");
                 let radii = (r[i as usize], r[j as usize]);
                 self.pairs.push((i, j));
-                self.state.push(self.law.new_state(&p, radii));
+                self.slots.push(Slot::new(self.law.new_state(&p, radii)));
                 self.params.push(p);
-                self.force.push(D::Vector::ZERO);
-            } else if let Some((((pair, p), s), f)) = kept.next() {
+            } else if let Some(((pair, p), slot)) = kept.next() {
                 self.pairs.push(pair);
                 self.params.push(p);
-                self.state.push(s);
-                self.force.push(f);
+                self.slots.push(slot);
             } else {
                 break;
             }
         }
+        self.revision += 1;
         Ok(count)
     }
 
@@ -209,7 +248,8 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
 
     /// The bonds intact: their particles (indices), parameters and states.
     pub fn bonds(&self) -> impl Iterator<Item = ((usize, usize), &L::Params, &L::State)> {
-        (self.pairs.iter().zip(&self.params).zip(&self.state)).map(|((&(i, j), p), s)| ((i as usize, j as usize), p, s))
+        (self.pairs.iter().zip(&self.params).zip(&self.slots))
+            .map(|((&(i, j), p), s)| ((i as usize, j as usize), p, &s.state))
     }
 
     /// Every break so far, in the order they happened.
@@ -267,61 +307,63 @@ impl<D: Dim, L: BondLaw<D> + dem_core::FormatName> dem_core::FormatName for Bond
 }
 
 impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
-    /// Each bond in table order: its kinematics, the law, and its force and couple on both
-    /// particles (the moment of the force about each centre through the lever arms);
-    /// broken bonds are recorded and removed, their force not applied.
+    /// Each bond: its kinematics, the law, and its force and couple on both particles (the
+    /// moment of the force about each centre through the lever arms), summed over the
+    /// particles' shards ([`dem_core::shards::scatter`]: on rayon's threads, the same bits on
+    /// any number); then, in table order, broken bonds are recorded and removed, their force
+    /// not applied.
     fn accumulate(&mut self, ctx: &StageContext<'_, D>, out: &mut ForceBuffers<D>) -> Result<(), StepError> {
         let p = ctx.particles;
-        let (x, v, w) = (p.position(), p.velocity(), p.angular_velocity());
+        let built_for = (self.revision, p.len());
+        if self.shards.built_for != Some(built_for) {
+            let pairs = &self.pairs;
+            self.shards
+                .build(pairs.len(), |k| [pairs[k].0, pairs[k].1], p.len(), built_for)?;
+        }
+        self.loads.clear();
+        self.loads.resize(p.len(), Load::default());
+        let (law, params, pairs) = (&self.law, &self.params, &self.pairs);
+        let eval = |k: usize, slot: &mut Slot<L::State, D::Vector>| {
+            let (i, j) = (pairs[k].0 as usize, pairs[k].1 as usize);
+            Self::evaluate(law, &params[k], ctx, (i, j), slot)
+        };
+        let bodies = |k: usize| [pairs[k].0, pairs[k].1];
+        dem_core::shards::scatter(
+            &self.shards,
+            bodies,
+            &mut self.slots,
+            eval,
+            &mut self.records,
+            &mut self.loads,
+        );
+        for (i, load) in self.loads.iter().enumerate() {
+            out.force[i] += load.force;
+            if ctx.rotation {
+                out.moment[i] += load.moment;
+            }
+        }
         let mut strain = 0.0;
         let mut gone = Vec::new();
         for k in 0..self.pairs.len() {
-            let (i, j) = (self.pairs[k].0 as usize, self.pairs[k].1 as usize);
-            let (normal, gap, (li, lj)) = Self::frame(p, (i, j));
-            let mut rel = v[j] - v[i];
-            let mut spin = D::Angular::ZERO;
-            if ctx.rotation {
-                rel -= D::spin_velocity(w[i] * li + w[j] * lj, normal);
-                spin = w[j] - w[i];
-            }
-            let input = BondInput {
-                normal,
-                gap,
-                relative_velocity: rel,
-                relative_spin: spin,
-                radii: (p.radius()[i], p.radius()[j]),
-                dt: ctx.dt,
-            };
-            let before = self.state[k];
-            let res = self.law.force(&self.params[k], &input, &mut self.state[k]);
-            if let Some(mode) = res.broken {
-                // It broke between the last evaluation and this one: in the ledger's
-                // half-step accounting, with the energy halfway between the two.
-                let held = 0.5 * (self.law.strain_energy(&self.params[k], &before) + res.strain_energy);
-                self.breaks.push(BondBreak {
-                    time: ctx.time,
-                    step: ctx.step,
-                    point: x[i] + normal * li,
-                    normal,
-                    mode,
-                    particles: (p.id(i), p.id(j)),
-                    radius: self.law.radius(&self.state[k]),
-                    energy: held,
-                });
-                self.released += held;
-                gone.push(k);
+            let slot = &self.slots[k];
+            let Some((mode, held)) = slot.broken else {
+                strain += slot.energy;
                 continue;
-            }
-            strain += res.strain_energy;
-            self.force[k] = res.force;
-            out.force[j] += res.force;
-            out.force[i] -= res.force;
-            if ctx.rotation {
-                // arm_i = l_i n, arm_j = -l_j n: arm x F from the one product n x F.
-                let nf = D::cross(normal, res.force);
-                out.moment[i] += nf * -li - res.moment;
-                out.moment[j] += nf * -lj + res.moment;
-            }
+            };
+            let (i, j) = (self.pairs[k].0 as usize, self.pairs[k].1 as usize);
+            let (normal, _, (li, _)) = Self::frame(p, (i, j));
+            self.breaks.push(BondBreak {
+                time: ctx.time,
+                step: ctx.step,
+                point: p.position()[i] + normal * li,
+                normal,
+                mode,
+                particles: (p.id(i), p.id(j)),
+                radius: self.law.radius(&slot.state),
+                energy: held,
+            });
+            self.released += held;
+            gone.push(k);
         }
         self.strain = strain;
         if !gone.is_empty() {
@@ -334,7 +376,7 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
         for k in 0..self.pairs.len() {
             let (i, j) = (self.pairs[k].0 as usize, self.pairs[k].1 as usize);
             let (_, _, (li, lj)) = Self::frame(p, (i, j));
-            let s = self.law.stiffness(&self.params[k], &self.state[k]);
+            let s = self.law.stiffness(&self.params[k], &self.slots[k].state);
             for (a, arm) in [(i, li), (j, lj)] {
                 sums.translational[a] += s.translational;
                 sums.rotational[a] += s.rotational + s.shear * arm * arm;
@@ -358,7 +400,7 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
     }
 
     fn force_magnitude_sum(&self) -> Result<f64, InputError> {
-        Ok(self.force.iter().map(|f| 2.0 * f.norm()).sum())
+        Ok(self.slots.iter().map(|s| 2.0 * s.force.norm()).sum())
     }
 
     /// Every intact bond, at its bond point, with the force it put on its second particle at
@@ -372,7 +414,7 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
                 second: j,
                 point: p.position()[i] + normal * li,
                 normal,
-                force: self.force[k],
+                force: self.slots[k].force,
             });
         }
         Ok(())
@@ -384,7 +426,7 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
             what: "bond table",
             detail,
         };
-        if self.params.len() != n || self.state.len() != n || self.force.len() != n {
+        if self.params.len() != n || self.slots.len() != n {
             return Err(bad(format!("{n} bonds but columns of other lengths")));
         }
         if let Some(w) = self.pairs.windows(2).find(|w| w[0] >= w[1]) {
@@ -410,21 +452,19 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
             })
             .collect();
         moved.sort_unstable_by_key(|m| m.0);
-        let mut state = Vec::with_capacity(moved.len());
+        let mut slots = Vec::with_capacity(moved.len());
         for &(_, k, reversed) in &moved {
-            let mut s = self.state[k];
+            let mut slot = self.slots[k];
             if reversed {
-                self.law.exchange_bodies(&mut s);
+                self.law.exchange_bodies(&mut slot.state);
+                slot.force = -slot.force;
             }
-            state.push(s);
+            slots.push(slot);
         }
         self.params = moved.iter().map(|m| self.params[m.1]).collect();
-        self.force = moved
-            .iter()
-            .map(|m| if m.2 { -self.force[m.1] } else { self.force[m.1] })
-            .collect();
         self.pairs = moved.into_iter().map(|m| m.0).collect();
-        self.state = state;
+        self.slots = slots;
+        self.revision += 1;
     }
 }
 
@@ -440,13 +480,78 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
             }
             self.pairs[k] = self.pairs[j];
             self.params[k] = self.params[j];
-            self.state[k] = self.state[j];
-            self.force[k] = self.force[j];
+            self.slots[k] = self.slots[j];
             k += 1;
         }
         self.pairs.truncate(k);
         self.params.truncate(k);
-        self.state.truncate(k);
-        self.force.truncate(k);
+        self.slots.truncate(k);
+        self.revision += 1;
+    }
+
+    /// One bond's step: its kinematics at the state of `ctx`, the law, and the terms it puts
+    /// on its two particles (none once broken; the slot then says how, and what it held).
+    #[inline]
+    fn evaluate(
+        law: &L,
+        params: &L::Params,
+        ctx: &StageContext<'_, D>,
+        (i, j): (usize, usize),
+        slot: &mut Slot<L::State, D::Vector>,
+    ) -> [Load<D>; 2] {
+        let p = ctx.particles;
+        let (v, w) = (p.velocity(), p.angular_velocity());
+        let (normal, gap, (li, lj)) = Self::frame(p, (i, j));
+        let mut rel = v[j] - v[i];
+        let mut spin = D::Angular::ZERO;
+        if ctx.rotation {
+            rel -= D::spin_velocity(w[i] * li + w[j] * lj, normal);
+            spin = w[j] - w[i];
+        }
+        let input = BondInput {
+            normal,
+            gap,
+            relative_velocity: rel,
+            relative_spin: spin,
+            radii: (p.radius()[i], p.radius()[j]),
+            dt: ctx.dt,
+        };
+        let before = slot.state;
+        let res = law.force(params, &input, &mut slot.state);
+        if let Some(mode) = res.broken {
+            // It broke between the last evaluation and this one: in the ledger's half-step
+            // accounting, with the energy halfway between the two.
+            let held = 0.5 * (law.strain_energy(params, &before) + res.strain_energy);
+            slot.broken = Some((mode, held));
+            slot.force = D::Vector::ZERO;
+            slot.energy = 0.0;
+            return [Load::default(); 2];
+        }
+        slot.force = res.force;
+        slot.energy = res.strain_energy;
+        // arm_i = l_i n, arm_j = -l_j n: arm x F from the one product n x F.
+        let nf = D::cross(normal, res.force);
+        [
+            Load {
+                force: -res.force,
+                moment: nf * -li - res.moment,
+            },
+            Load {
+                force: res.force,
+                moment: nf * -lj + res.moment,
+            },
+        ]
+    }
+}
+
+impl<S, V: Vector> Slot<S, V> {
+    /// A bond carrying nothing yet.
+    fn new(state: S) -> Self {
+        Self {
+            state,
+            force: V::ZERO,
+            energy: 0.0,
+            broken: None,
+        }
     }
 }

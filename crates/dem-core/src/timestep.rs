@@ -88,6 +88,10 @@ impl StiffnessSums {
 /// the undamped step, zeta = 0.9 leaves 26%.
 #[inline]
 pub fn damped_step(m: f64, k: f64, c: f64) -> f64 {
+    if c == 0.0 {
+        // PFC's estimate, in its own arithmetic (a scene without dashpots keeps its bits).
+        return (m / k).sqrt();
+    }
     m / ((k * m + c * c).sqrt() + c)
 }
 

@@ -46,7 +46,6 @@ impl<D: Dim> BondLaw<D> for ContactBond {
         s.normal -= p.normal_stiffness * vn * c.dt;
         let planar = s.shear - c.normal * s.shear.dot(c.normal);
         s.shear = planar - vs * (p.shear_stiffness * c.dt);
-        let energy = 0.5 * s.normal * s.normal / p.normal_stiffness + 0.5 * s.shear.norm_squared() / p.shear_stiffness;
         let broken = if -s.normal >= p.normal_strength {
             Some(BreakMode::Tension)
         } else if s.shear.norm() >= p.shear_strength {
@@ -57,7 +56,6 @@ impl<D: Dim> BondLaw<D> for ContactBond {
         BondOutput {
             force: c.normal * s.normal + s.shear,
             moment: D::Angular::ZERO,
-            strain_energy: energy,
             broken,
         }
     }

@@ -2,8 +2,8 @@
 //!
 //! As dem-contact's contact laws are for contacts, a bond law receives the
 //! kinematics of the bond's two bodies ([`BondInput`]), its own parameters and its state, and
-//! returns the force and couple on the second body, with the energy it stores and whether it
-//! broke this step ([`BondOutput`]). [`crate::ParallelBond`] is one law; a law written outside
+//! returns the force and couple on the second body and whether it broke this step
+//! ([`BondOutput`]); the energy it stores is asked apart ([`BondLaw::strain_energy`]). [`crate::ParallelBond`] is one law; a law written outside
 //! this crate plugs into [`crate::BondStage`] unchanged.
 
 use dem_core::{Dim, InputError};
@@ -56,8 +56,6 @@ pub struct BondOutput<D: Dim> {
     pub force: D::Vector,
     /// Couple on body 2 besides the moment of the force (N m); body 1 receives its opposite.
     pub moment: D::Angular,
-    /// Elastic energy in the bond now (J), or, when it broke, what it held as it broke.
-    pub strain_energy: f64,
     /// Set when the bond broke this step: it is then removed with its force, couple and
     /// stiffness, and its energy is booked as lost.
     pub broken: Option<BreakMode>,
@@ -94,7 +92,8 @@ pub trait BondLaw<D: Dim>: Send + Sync {
     /// The bond's stiffness now, for the time-step estimate.
     fn stiffness(&self, params: &Self::Params, state: &Self::State) -> BondStiffness;
 
-    /// The elastic energy the bond holds now (J).
+    /// The elastic energy the bond holds in `state` (J): asked only when the energy ledger is
+    /// on and when the bond breaks, so that a scene without the ledger does not pay for it.
     fn strain_energy(&self, params: &Self::Params, state: &Self::State) -> f64;
 
     /// The radius of the bond's cement (m), for the break record; 0 for laws without one.

@@ -266,7 +266,6 @@ impl<D: Dim> BondLaw<D> for ParallelBond {
             s.twist -= ks * patch.polar * angular_along::<D>(c.relative_spin, n) * c.dt;
         }
         // 3. Strength at the rim.
-        let strain_energy = energy(p, &patch, s);
         let beta = p.moment_factor;
         let sigma = -s.normal_force / patch.area + beta * s.bending.norm() * patch.radius / patch.inertia;
         let twist_stress = if patch.polar > 0.0 {
@@ -285,7 +284,6 @@ impl<D: Dim> BondLaw<D> for ParallelBond {
         BondOutput {
             force: n * s.normal_force + s.shear_force,
             moment: s.bending + along::<D>(s.twist, n),
-            strain_energy,
             broken,
         }
     }

@@ -60,7 +60,7 @@ pub struct BondStage<D: Dim, L: BondLaw<D>> {
     params: Vec<L::Params>,
     slots: Vec<Slot<L::State, D::Vector>>,
     breaks: Vec<BondBreak<D>>,
-    /// Elastic energy in the bonds now (J).
+    /// Elastic energy in the bonds at the last evaluation (J), summed when the ledger is on.
     strain: f64,
     /// Energy lost with broken bonds so far (J).
     released: f64,
@@ -85,8 +85,6 @@ struct Slot<S, V> {
     state: S,
     /// The force on the second particle (zero once broken).
     force: V,
-    /// The elastic energy now (J).
-    energy: f64,
     /// Set when it broke at the last evaluation, with the energy it held.
     broken: Option<(BreakMode, f64)>,
 }
@@ -347,7 +345,9 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
         for k in 0..self.pairs.len() {
             let slot = &self.slots[k];
             let Some((mode, held)) = slot.broken else {
-                strain += slot.energy;
+                if ctx.track_energy {
+                    strain += self.law.strain_energy(&self.params[k], &slot.state);
+                }
                 continue;
             };
             let (i, j) = (self.pairs[k].0 as usize, self.pairs[k].1 as usize);
@@ -521,14 +521,12 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         if let Some(mode) = res.broken {
             // It broke between the last evaluation and this one: in the ledger's half-step
             // accounting, with the energy halfway between the two.
-            let held = 0.5 * (law.strain_energy(params, &before) + res.strain_energy);
+            let held = 0.5 * (law.strain_energy(params, &before) + law.strain_energy(params, &slot.state));
             slot.broken = Some((mode, held));
             slot.force = D::Vector::ZERO;
-            slot.energy = 0.0;
             return [Load::default(); 2];
         }
         slot.force = res.force;
-        slot.energy = res.strain_energy;
         // arm_i = l_i n, arm_j = -l_j n: arm x F from the one product n x F.
         let nf = D::cross(normal, res.force);
         [
@@ -550,7 +548,6 @@ impl<S, V: Vector> Slot<S, V> {
         Self {
             state,
             force: V::ZERO,
-            energy: 0.0,
             broken: None,
         }
     }

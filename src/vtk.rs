@@ -1,7 +1,7 @@
 //! VTK files that ParaView opens (legacy binary `.vtk`, written by vtkio): particles as points
 //! with their radius, mass, velocity, angular velocity, force and id; the contact-force network
-//! as lines with the force on each; walls as lines (2D) or triangles (3D), in their current
-//! pose. 2D data are written in the z = 0 plane.
+//! as lines with the force on each (bonds too); walls as lines (2D) or triangles (3D), in
+//! their current pose; bond breaks as points. 2D data are written in the z = 0 plane.
 
 use dem_contact::{ContactLaw, ContactStage, PairFilter, WallDim};
 use dem_core::glam::DVec3;
@@ -146,6 +146,32 @@ pub fn write_contacts<D: WallDim, S: ForceStage<D>>(path: &Path, world: &World<D
     };
     let types = vec![CellType::Line; cells.len()];
     write(path, "dem contact forces", &points, cells, types, data)
+}
+
+/// The crack record of a bond stage ([`dem_bonded::BondBreak`]): one point per break at its
+/// bond point, with `mode` (0 tension, 1 shear), `time`, `step`, `energy`, `radius` and the
+/// bond's `normal`. The intact bonds go with the contacts ([`write_contacts`] lists every
+/// stage's interactions).
+pub fn write_breaks<D: Dim>(path: &Path, breaks: &[dem_bonded::BondBreak<D>]) -> Result<(), VtkError> {
+    let points: Vec<DVec3> = breaks.iter().map(|b| D::to_3d(b.point)).collect();
+    let n = points.len();
+    let mode = |b: &dem_bonded::BondBreak<D>| match b.mode {
+        dem_bonded::BreakMode::Tension => 0u32,
+        dem_bonded::BreakMode::Shear => 1,
+    };
+    let data = Attributes {
+        point: vec![
+            Attribute::scalars("mode", 1).with_data(breaks.iter().map(mode).collect::<Vec<u32>>()),
+            Attribute::scalars("time", 1).with_data(breaks.iter().map(|b| b.time).collect::<Vec<f64>>()),
+            Attribute::scalars("step", 1).with_data(breaks.iter().map(|b| b.step as f64).collect::<Vec<f64>>()),
+            Attribute::scalars("energy", 1).with_data(breaks.iter().map(|b| b.energy).collect::<Vec<f64>>()),
+            Attribute::scalars("radius", 1).with_data(breaks.iter().map(|b| b.radius).collect::<Vec<f64>>()),
+            vectors("normal", breaks.iter().map(|b| b.normal), D::to_3d),
+        ],
+        cell: Vec::new(),
+    };
+    let cells = (0..n as u32).map(|i| vec![i]).collect();
+    write(path, "dem bond breaks", &points, cells, vec![CellType::Vertex; n], data)
 }
 
 /// The walls in their current pose, infinite ones cut to a patch of half-width `extent`, with

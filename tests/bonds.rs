@@ -456,3 +456,59 @@ fn bonds_give_the_same_bits_on_any_thread_count() {
     );
     assert!(one == two, "1 and 2 threads differ");
 }
+
+/// A shaken bonded lattice renumbered in reverse order (every bond's two particles exchange
+/// roles) steps as the one left in order, particle by particle (by id), to round-off; the
+/// same bonds break, between the same particles.
+#[test]
+fn bonds_follow_a_renumbering() {
+    use dem::core::Renumbering;
+    use rand::{RngExt, SeedableRng};
+    let scene = || {
+        let mut world = World::new(WorldConfig::<D3>::default()).unwrap();
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+        let side = 6;
+        let spheres: Vec<_> = (0..side * side)
+            .map(|k| {
+                let x = DVec3::new((k % side) as f64 * 2.0 * R, (k / side) as f64 * 2.0 * R, 0.0);
+                let v = DVec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), 0.0);
+                let w = DVec3::new(0.0, 0.0, rng.random_range(-1e3..1e3));
+                ParticleDesc::<D3>::with_density(x, R, 2650.0)
+                    .velocity(v * 3.0)
+                    .angular_velocity(w)
+            })
+            .collect();
+        world.add_particles(spheres).unwrap();
+        let mut bonds = BondStage::new(ParallelBond);
+        bonds.bond_all(world.particles(), |_, _| params()).unwrap();
+        let contacts = ContactStage::new(LinearLaw, PairTable::uniform(LinearParams::new(1e8, 1e8, 0.5).unwrap()));
+        Simulation::new(world, (contacts, bonds))
+    };
+    let (mut kept, mut turned) = (scene(), scene());
+    let n = turned.world.particles().len() as u32;
+    let reverse = Renumbering::from_order((0..n).rev().collect()).unwrap();
+    turned.world.renumber(&reverse, &mut turned.stages).unwrap();
+    kept.run(400).unwrap();
+    turned.run(400).unwrap();
+    let (a, b) = (kept.world.particles(), turned.world.particles());
+    for id in 0..n as usize {
+        let (xa, xb) = (
+            a.position()[a.index_of(id).unwrap()],
+            b.position()[b.index_of(id).unwrap()],
+        );
+        assert!((xa - xb).length() < 1e-12 * R, "particle {id}: {xa} against {xb}");
+    }
+    let broken = |s: &Bonded<D3>| {
+        let mut ids: Vec<_> = s
+            .stages
+            .1
+            .breaks()
+            .iter()
+            .map(|b| (b.particles.0.min(b.particles.1), b.particles.0.max(b.particles.1)))
+            .collect();
+        ids.sort_unstable();
+        ids
+    };
+    assert!(!broken(&kept).is_empty(), "some bonds broke");
+    assert_eq!(broken(&kept), broken(&turned));
+}

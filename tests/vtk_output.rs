@@ -68,3 +68,41 @@ fn particles_contacts_and_walls_round_trip() {
     assert_eq!(w3.num_points(), 4);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A bond pulled apart until it breaks in tension: its break reads back from the VTK crack
+/// file (one point, mode 0, the recorded energy) and from the CSV (a header and one line).
+#[test]
+fn the_crack_record_round_trips() {
+    use dem::bonded::{BondStage, ParallelBond, ParallelBondParams};
+    let dir = std::env::temp_dir().join(format!("dem-vtk-breaks-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let r = 1e-3;
+    let mut world = World::new(WorldConfig::<D2> {
+        time_step: TimeStep::FixedUnchecked(1e-9),
+        ..WorldConfig::default()
+    })
+    .unwrap();
+    let all = Fixity::all::<D2>();
+    world
+        .add_particles([
+            ParticleDesc::<D2>::with_density(DVec2::new(-r, 0.0), r, 2650.0).fixity(all),
+            ParticleDesc::<D2>::with_density(DVec2::new(r, 0.0), r, 2650.0)
+                .fixity(all)
+                .velocity(DVec2::new(1.0, 0.0)),
+        ])
+        .unwrap();
+    let mut bonds = BondStage::new(ParallelBond);
+    let p = ParallelBondParams::new(1.0, (1e14, 4e13), (1e8, 6e7)).unwrap();
+    bonds.add_bond(world.particles(), 0, 1, p).unwrap();
+    let mut sim = Simulation::new(world, bonds);
+    while sim.stages.breaks().is_empty() {
+        sim.step().unwrap();
+    }
+    let path = dir.join("breaks.vtk");
+    dem::vtk::write_breaks(&path, sim.stages.breaks()).unwrap();
+    let piece = piece(&path);
+    assert_eq!(array(&piece.data.point, "mode"), [0.0]);
+    assert_eq!(array(&piece.data.point, "energy"), [sim.stages.breaks()[0].energy]);
+    assert_eq!(sim.stages.breaks_csv().lines().count(), 2);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -209,12 +209,6 @@ impl dem_core::FormatName for ParallelBond {
     }
 }
 
-/// The part of `w` perpendicular to the unit normal `n`: w - (w . n) n in 3D, w itself in 2D.
-#[inline]
-fn bending_part<D: Dim>(w: D::Angular, n: D::Vector) -> D::Angular {
-    D::cross(n, D::spin_velocity(w, n))
-}
-
 /// `v` turned into the plane normal to `n`, keeping its magnitude.
 #[inline]
 fn turned<V: Vector>(v: V, in_plane: V) -> V {
@@ -252,7 +246,7 @@ impl<D: Dim> BondLaw<D> for ParallelBond {
         // 1. The carried shear force and bending moment turn with the plane.
         let shear = turned(s.shear_force, s.shear_force - n * s.shear_force.dot(n));
         let bending = if D::DIM == 3 {
-            turned(s.bending, bending_part::<D>(s.bending, n))
+            turned(s.bending, D::angular_across(s.bending, n))
         } else {
             s.bending
         };
@@ -260,7 +254,7 @@ impl<D: Dim> BondLaw<D> for ParallelBond {
         let (kn, ks) = (p.normal_stiffness, p.shear_stiffness);
         s.normal_force -= kn * patch.area * vn * c.dt;
         s.shear_force = shear - vs * (ks * patch.area * c.dt);
-        let w_bend = bending_part::<D>(c.relative_spin, n);
+        let w_bend = D::angular_across(c.relative_spin, n);
         s.bending = bending - w_bend * (kn * patch.inertia * c.dt);
         if D::DIM == 3 {
             s.twist -= ks * patch.polar * angular_along::<D>(c.relative_spin, n) * c.dt;

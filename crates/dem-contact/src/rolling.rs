@@ -66,13 +66,6 @@ impl FormatName for RollingLinearLaw {
     }
 }
 
-/// The part of `w` perpendicular to the unit normal `n`: w - (w . n) n in 3D, w itself in 2D
-/// (n x (w x n), which is both).
-#[inline]
-fn bending<D: Dim>(w: D::Angular, n: D::Vector) -> D::Angular {
-    D::cross(n, D::spin_velocity(w, n))
-}
-
 impl<D: Dim> ContactLaw<D> for RollingLinearLaw {
     type Params = RollingParams;
     type State = RollingState<D::Vector, D::Angular>;
@@ -95,7 +88,7 @@ impl<D: Dim> ContactLaw<D> for RollingLinearLaw {
         let old = state.couple.norm_squared();
         let mut couple = state.couple;
         if old > 0.0 {
-            let planar = bending::<D>(couple, c.normal);
+            let planar = D::angular_across(couple, c.normal);
             let p2 = planar.norm_squared();
             couple = if p2 > 0.0 {
                 planar * (old / p2).sqrt()
@@ -103,7 +96,7 @@ impl<D: Dim> ContactLaw<D> for RollingLinearLaw {
                 D::Angular::ZERO
             };
         }
-        couple -= bending::<D>(c.relative_spin, c.normal) * (kr * c.dt);
+        couple -= D::angular_across(c.relative_spin, c.normal) * (kr * c.dt);
         let limit = p.rolling_friction * r * out.normal_force.max(0.0);
         let trial2 = couple.norm_squared();
         if trial2 > limit * limit {

@@ -201,6 +201,12 @@ pub trait Dim:
         v.set(axis, 1.0);
         v
     }
+    /// The part of the angular quantity `w` perpendicular to the unit vector `n`:
+    /// w - (w . n) n in 3D, w itself in 2D (n x (w x n), which is both): the bending part of a
+    /// relative spin or a couple at a contact or bond of normal `n`.
+    fn angular_across(w: Self::Angular, n: Self::Vector) -> Self::Angular {
+        Self::cross(n, Self::spin_velocity(w, n))
+    }
 }
 
 /// Lanes of a dimension's vectors.

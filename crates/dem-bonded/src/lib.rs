@@ -19,6 +19,6 @@ mod stage;
 
 pub use geometry::Patch;
 pub use law::{BondInput, BondLaw, BondOutput, BondStiffness, BreakMode};
-pub use parallel::{ParallelBond, ParallelBondParams, ParallelBondState, ShearStrength, StrengthSpread};
+pub use parallel::{ParallelBond, ParallelBondParams, ParallelBondState, PatchSprings, ShearStrength, StrengthSpread};
 pub use spread::Spread;
 pub use stage::{BondBreak, BondStage};

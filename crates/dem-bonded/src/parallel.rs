@@ -168,10 +168,10 @@ impl ParallelBondParams {
     }
 }
 
-/// What a parallel bond carries: the patch radius fixed at installation, the normal force
-/// F_n (compression positive, N), the shear force on body 2 F_s (N), the bending moment on
-/// body 2 M_s (N m, perpendicular to the normal; the only moment in 2D) and the twisting
-/// moment on body 2 about the normal M_n (N m, 3D).
+/// What a parallel bond carries: the normal force F_n (compression positive, N), the shear
+/// force on body 2 F_s (N), the bending moment on body 2 M_s (N m, perpendicular to the
+/// normal; the only moment in 2D) and the twisting moment on body 2 about the normal M_n (N m,
+/// 3D); beside them its patch's springs and strengths, fixed at installation.
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ParallelBondState<V, A> {
@@ -185,6 +185,75 @@ pub struct ParallelBondState<V, A> {
     pub bending: A,
     /// Twisting moment on body 2 about the normal (N m); 0 in 2D.
     pub twist: f64,
+    /// The patch's springs and strengths in force units.
+    pub springs: PatchSprings,
+}
+
+/// A parallel bond's patch in force units, computed once when the bond is installed (the
+/// step then needs no division and no square root beyond the bond's frame and the turn of
+/// its shear force). With the patch's area A, moments I and J and radius R:
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+pub struct PatchSprings {
+    /// kn_bar A (N/m).
+    pub normal: f64,
+    /// ks_bar A (N/m).
+    pub shear: f64,
+    /// kn_bar I (N m/rad).
+    pub bending: f64,
+    /// ks_bar J (N m/rad); 0 in 2D.
+    pub twist: f64,
+    /// sigma_c A (N): the tensile force that breaks the bond alone.
+    pub tensile: f64,
+    /// c A (N): the shear force that breaks it alone (tau_c A in the 2004 model).
+    pub cohesion: f64,
+    /// tan(phi) of the Mohr-Coulomb shear strength; 0 for a constant one.
+    pub friction: f64,
+    /// beta R A / I (1/m): a bending moment M loads the rim in tension as a pull of
+    /// |M| times this does.
+    pub bending_lever: f64,
+    /// beta R A / J (1/m): the same for the twist's shear; 0 in 2D.
+    pub twist_lever: f64,
+    /// 1 / (2 k) of the normal, shear, bending and twist springs in that order (0 for the
+    /// twist in 2D): the energy of a spring carrying F is F^2 times this.
+    pub half_compliance: [f64; 4],
+}
+
+impl PatchSprings {
+    fn new(p: &ParallelBondParams, patch: &Patch) -> Self {
+        let (kn, ks, beta) = (p.normal_stiffness, p.shear_stiffness, p.moment_factor);
+        let (cohesion, friction) = match p.shear_strength {
+            ShearStrength::Constant(tau) => (tau, 0.0),
+            ShearStrength::MohrCoulomb {
+                cohesion,
+                friction_angle,
+            } => (cohesion, friction_angle.tan()),
+        };
+        let (a, r) = (patch.area, patch.radius);
+        let per_polar = if patch.polar > 0.0 { 1.0 / patch.polar } else { 0.0 };
+        let (normal, shear, bending, twist) = (kn * a, ks * a, kn * patch.inertia, ks * patch.polar);
+        let half = |k: f64| if k > 0.0 { 0.5 / k } else { 0.0 };
+        Self {
+            normal,
+            shear,
+            bending,
+            twist,
+            tensile: p.tensile_strength * a,
+            cohesion: cohesion * a,
+            friction,
+            bending_lever: beta * r * a / patch.inertia,
+            twist_lever: beta * r * a * per_polar,
+            half_compliance: [half(normal), half(shear), half(bending), half(twist)],
+        }
+    }
+}
+
+/// `load + extra >= limit` for `load = sqrt(load_squared) >= 0`, without the root: true when
+/// the limit is reached by `extra` alone, else when `load_squared >= (limit - extra)^2`.
+#[inline]
+fn reaches(load_squared: f64, extra: f64, limit: f64) -> bool {
+    let left = limit - extra;
+    left <= 0.0 || load_squared >= left * left
 }
 
 /// Potyondy & Cundall's parallel bond, updated incrementally each step (their eqs. 7-10):
@@ -198,7 +267,8 @@ pub struct ParallelBondState<V, A> {
 /// 3. the largest tensile and shear stresses at the patch's rim (eq. 11),
 ///    sigma = -F_n / A + beta |M_s| R / I and tau = |F_s| / A + beta |M_n| R / J, are checked
 ///    against sigma_c and tau_c (tension first): the bond breaks when either reaches its
-///    strength.
+///    strength. Both checks are made times A, in force units ([`PatchSprings`]), and squared
+///    where a magnitude would need a root.
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ParallelBond;
@@ -206,17 +276,6 @@ pub struct ParallelBond;
 impl dem_core::FormatName for ParallelBond {
     fn format_name() -> String {
         "parallel-bond".into()
-    }
-}
-
-/// `v` turned into the plane normal to `n`, keeping its magnitude.
-#[inline]
-fn turned<V: Vector>(v: V, in_plane: V) -> V {
-    let (old, new) = (v.norm_squared(), in_plane.norm_squared());
-    if old > 0.0 && new > 0.0 {
-        in_plane * (old / new).sqrt()
-    } else {
-        V::ZERO
     }
 }
 
@@ -229,48 +288,44 @@ impl<D: Dim> BondLaw<D> for ParallelBond {
     }
 
     fn new_state(&self, p: &ParallelBondParams, (r1, r2): (f64, f64)) -> Self::State {
+        let radius = p.radius_multiplier * r1.min(r2);
         ParallelBondState {
-            radius: p.radius_multiplier * r1.min(r2),
+            radius,
             normal_force: 0.0,
             shear_force: D::Vector::ZERO,
             bending: D::Angular::ZERO,
             twist: 0.0,
+            springs: PatchSprings::new(p, &Patch::new::<D>(radius)),
         }
     }
 
-    fn force(&self, p: &ParallelBondParams, c: &BondInput<D>, s: &mut Self::State) -> BondOutput<D> {
-        let patch = Patch::new::<D>(s.radius);
+    fn force(&self, _: &ParallelBondParams, c: &BondInput<D>, s: &mut Self::State) -> BondOutput<D> {
+        let k = s.springs;
         let n = c.normal;
         let vn = c.relative_velocity.dot(n);
         let vs = c.relative_velocity - n * vn;
         // 1. The carried shear force and bending moment turn with the plane.
-        let shear = turned(s.shear_force, s.shear_force - n * s.shear_force.dot(n));
-        let bending = if D::DIM == 3 {
-            turned(s.bending, D::angular_across(s.bending, n))
-        } else {
-            s.bending
-        };
+        let shear = s.shear_force.turned_into_plane(n);
+        let bending = D::angular_turned_into_plane(s.bending, n);
         // 2. The increments of the step.
-        let (kn, ks) = (p.normal_stiffness, p.shear_stiffness);
-        s.normal_force -= kn * patch.area * vn * c.dt;
-        s.shear_force = shear - vs * (ks * patch.area * c.dt);
+        s.normal_force -= k.normal * vn * c.dt;
+        s.shear_force = shear - vs * (k.shear * c.dt);
         let w_bend = D::angular_across(c.relative_spin, n);
-        s.bending = bending - w_bend * (kn * patch.inertia * c.dt);
+        s.bending = bending - w_bend * (k.bending * c.dt);
         if D::DIM == 3 {
-            s.twist -= ks * patch.polar * angular_along::<D>(c.relative_spin, n) * c.dt;
+            s.twist -= k.twist * angular_along::<D>(c.relative_spin, n) * c.dt;
         }
-        // 3. Strength at the rim.
-        let beta = p.moment_factor;
-        let sigma = -s.normal_force / patch.area + beta * s.bending.norm() * patch.radius / patch.inertia;
-        let twist_stress = if patch.polar > 0.0 {
-            beta * s.twist.abs() * patch.radius / patch.polar
-        } else {
-            0.0
-        };
-        let tau = s.shear_force.norm() / patch.area + twist_stress;
-        let broken = if sigma >= p.tensile_strength {
+        // 3. Strength at the rim, times A: -F_n + |M_s| beta R A / I >= sigma_c A, and
+        // |F_s| + |M_n| beta R A / J >= max(c A + F_n tan(phi), 0).
+        let tension = reaches(
+            s.bending.norm_squared() * k.bending_lever * k.bending_lever,
+            -s.normal_force,
+            k.tensile,
+        );
+        let shear_limit = (k.cohesion + s.normal_force * k.friction).max(0.0);
+        let broken = if tension {
             Some(BreakMode::Tension)
-        } else if tau >= p.shear_strength.at(s.normal_force / patch.area) {
+        } else if reaches(s.shear_force.norm_squared(), s.twist.abs() * k.twist_lever, shear_limit) {
             Some(BreakMode::Shear)
         } else {
             None
@@ -282,18 +337,23 @@ impl<D: Dim> BondLaw<D> for ParallelBond {
         }
     }
 
-    fn stiffness(&self, p: &ParallelBondParams, s: &Self::State) -> BondStiffness {
-        let patch = Patch::new::<D>(s.radius);
-        let (kn, ks) = (p.normal_stiffness * patch.area, p.shear_stiffness * patch.area);
+    fn stiffness(&self, _: &ParallelBondParams, s: &Self::State) -> BondStiffness {
+        let k = s.springs;
         BondStiffness {
-            translational: kn + ks,
-            rotational: (p.normal_stiffness * patch.inertia).max(p.shear_stiffness * patch.polar),
-            shear: ks,
+            translational: k.normal + k.shear,
+            rotational: k.bending.max(k.twist),
+            shear: k.shear,
         }
     }
 
-    fn strain_energy(&self, p: &ParallelBondParams, s: &Self::State) -> f64 {
-        energy(p, &Patch::new::<D>(s.radius), s)
+    /// The energy of the four springs: F_n^2 / (2 kn A) + |F_s|^2 / (2 ks A) + |M_s|^2 / (2 kn I)
+    /// + M_n^2 / (2 ks J).
+    fn strain_energy(&self, _: &ParallelBondParams, s: &Self::State) -> f64 {
+        let c = s.springs.half_compliance;
+        c[0] * s.normal_force * s.normal_force
+            + c[1] * s.shear_force.norm_squared()
+            + c[2] * s.bending.norm_squared()
+            + c[3] * s.twist * s.twist
     }
 
     fn radius(&self, s: &Self::State) -> f64 {
@@ -306,19 +366,6 @@ impl<D: Dim> BondLaw<D> for ParallelBond {
         s.shear_force = s.shear_force * -1.0;
         s.bending = s.bending * -1.0;
     }
-}
-
-/// The energy of the four springs: F_n^2 / (2 kn A) + |F_s|^2 / (2 ks A) + |M_s|^2 / (2 kn I)
-/// + M_n^2 / (2 ks J).
-fn energy<V: Vector, A: Vector>(p: &ParallelBondParams, patch: &Patch, s: &ParallelBondState<V, A>) -> f64 {
-    let (kn, ks) = (p.normal_stiffness, p.shear_stiffness);
-    let mut e = 0.5 * s.normal_force * s.normal_force / (kn * patch.area)
-        + 0.5 * s.shear_force.norm_squared() / (ks * patch.area)
-        + 0.5 * s.bending.norm_squared() / (kn * patch.inertia);
-    if patch.polar > 0.0 {
-        e += 0.5 * s.twist * s.twist / (ks * patch.polar);
-    }
-    e
 }
 
 /// The angular vector of magnitude `m` along the unit normal `n` (3D); zero in 2D.

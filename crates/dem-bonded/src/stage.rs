@@ -85,9 +85,14 @@ struct Slot<S, V> {
     state: S,
     /// The force on the second particle (zero once broken).
     force: V,
+    /// The lever arms from the two centres to the bond point (m), for the time-step estimate.
+    arms: (f64, f64),
     /// Set when it broke at the last evaluation, with the energy it held.
     broken: Option<(BreakMode, f64)>,
 }
+
+/// A bond's unit normal, gap and lever arms (see [`BondStage::frame`]).
+type Frame<D> = (<D as Dim>::Vector, f64, (f64, f64));
 
 /// What a bond puts on one of its particles: a force and a moment.
 #[derive(Copy, Clone, Debug, Default)]
@@ -173,8 +178,13 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         let (a, b) = (pair.0 as usize, pair.1 as usize);
         self.pairs.insert(at, pair);
         self.params.insert(at, params);
-        self.slots
-            .insert(at, Slot::new(self.law.new_state(&params, (r[a], r[b]))));
+        self.slots.insert(
+            at,
+            Slot::new(
+                self.law.new_state(&params, (r[a], r[b])),
+                Self::frame(particles, (a, b)).2,
+            ),
+        );
         self.revision += 1;
         Ok(())
     }
@@ -220,7 +230,8 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
                 let ((i, j), p) = added.next().expect("peeked");
                 let radii = (r[i as usize], r[j as usize]);
                 self.pairs.push((i, j));
-                self.slots.push(Slot::new(self.law.new_state(&p, radii)));
+                let arms = Self::frame(particles, (i as usize, j as usize)).2;
+                self.slots.push(Slot::new(self.law.new_state(&p, radii), arms));
                 self.params.push(p);
             } else if let Some(((pair, p), slot)) = kept.next() {
                 self.pairs.push(pair);
@@ -287,7 +298,8 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
 
     /// The normal, bond point and lever arms of bond `(i, j)`: the point lies on the line of
     /// centres, midway across the gap (or overlap), at R_i + g/2 from the first centre.
-    fn frame(p: &Particles<D>, (i, j): (usize, usize)) -> (D::Vector, f64, (f64, f64)) {
+    #[inline]
+    fn frame(p: &Particles<D>, (i, j): (usize, usize)) -> Frame<D> {
         let d = p.separation(i, j);
         let dist = d.norm();
         let normal = if dist > 0.0 { d * (1.0 / dist) } else { D::unit(0) };
@@ -321,15 +333,17 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
         self.loads.clear();
         self.loads.resize(p.len(), Load::default());
         let (law, params, pairs) = (&self.law, &self.params, &self.pairs);
-        let eval = |k: usize, slot: &mut Slot<L::State, D::Vector>| {
-            let (i, j) = (pairs[k].0 as usize, pairs[k].1 as usize);
-            Self::evaluate(law, &params[k], ctx, (i, j), slot)
+        let bond = |k: usize| (pairs[k].0 as usize, pairs[k].1 as usize);
+        let frame = |k: usize| Self::frame(p, bond(k));
+        let eval = |k: usize, slot: &mut Slot<L::State, D::Vector>, frame| {
+            Self::evaluate(law, &params[k], ctx, bond(k), frame, slot)
         };
         let bodies = |k: usize| [pairs[k].0, pairs[k].1];
-        dem_core::shards::scatter(
+        dem_core::shards::scatter_batched(
             &self.shards,
             bodies,
             &mut self.slots,
+            frame,
             eval,
             &mut self.records,
             &mut self.loads,
@@ -372,10 +386,13 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
         Ok(())
     }
 
-    fn add_stiffness(&mut self, p: &Particles<D>, sums: &mut StiffnessSums) {
+    /// Each bond's stiffness on its two particles, the shear's rotational term k_s l^2 through
+    /// the lever arms l of the bond's last evaluation (or installation): they change by the
+    /// bond's strain in a step, far below the estimate's safety margin.
+    fn add_stiffness(&mut self, _: &Particles<D>, sums: &mut StiffnessSums) {
         for k in 0..self.pairs.len() {
             let (i, j) = (self.pairs[k].0 as usize, self.pairs[k].1 as usize);
-            let (_, _, (li, lj)) = Self::frame(p, (i, j));
+            let (li, lj) = self.slots[k].arms;
             let s = self.law.stiffness(&self.params[k], &self.slots[k].state);
             for (a, arm) in [(i, li), (j, lj)] {
                 sums.translational[a] += s.translational;
@@ -458,6 +475,7 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
             if reversed {
                 self.law.exchange_bodies(&mut slot.state);
                 slot.force = -slot.force;
+                slot.arms = (slot.arms.1, slot.arms.0);
             }
             slots.push(slot);
         }
@@ -497,11 +515,11 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         params: &L::Params,
         ctx: &StageContext<'_, D>,
         (i, j): (usize, usize),
+        (normal, gap, (li, lj)): Frame<D>,
         slot: &mut Slot<L::State, D::Vector>,
     ) -> [Load<D>; 2] {
         let p = ctx.particles;
         let (v, w) = (p.velocity(), p.angular_velocity());
-        let (normal, gap, (li, lj)) = Self::frame(p, (i, j));
         let mut rel = v[j] - v[i];
         let mut spin = D::Angular::ZERO;
         if ctx.rotation {
@@ -527,6 +545,7 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
             return [Load::default(); 2];
         }
         slot.force = res.force;
+        slot.arms = (li, lj);
         // arm_i = l_i n, arm_j = -l_j n: arm x F from the one product n x F.
         let nf = D::cross(normal, res.force);
         [
@@ -543,11 +562,12 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
 }
 
 impl<S, V: Vector> Slot<S, V> {
-    /// A bond carrying nothing yet.
-    fn new(state: S) -> Self {
+    /// A bond carrying nothing yet, with lever arms `arms`.
+    fn new(state: S, arms: (f64, f64)) -> Self {
         Self {
             state,
             force: V::ZERO,
+            arms,
             broken: None,
         }
     }

@@ -298,23 +298,7 @@ pub fn update_shear_force<D: Dim>(
     dt: f64,
 ) -> f64 {
     use dem_core::Vector;
-    let old = shear.norm_squared();
-    if old > 0.0 {
-        let off_plane = shear.dot(normal);
-        let projected = *shear - normal * off_plane;
-        let p2 = projected.norm_squared();
-        let s2 = off_plane * off_plane;
-        // The magnitude is restored by sqrt(old / p2) = sqrt(1 + x), x = s2 / p2. The normal
-        // turns little in a step, so x is usually tiny: below 1e-8, 1 + x/2 is exact to
-        // x^2/8 < 2e-17, well under an ulp, and needs no square root.
-        *shear = if p2 <= 0.0 {
-            D::Vector::ZERO
-        } else if s2 < 1e-8 * p2 {
-            projected * (1.0 + 0.5 * (s2 / p2))
-        } else {
-            projected * (old / p2).sqrt()
-        };
-    }
+    *shear = shear.turned_into_plane(normal);
     *shear -= tangential_velocity * (k_shear * dt);
     let limit = friction * normal_force;
     let trial2 = shear.norm_squared();

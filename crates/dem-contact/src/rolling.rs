@@ -85,17 +85,7 @@ impl<D: Dim> ContactLaw<D> for RollingLinearLaw {
         let mut out = <LinearLaw as ContactLaw<D>>::force(&LinearLaw, &p.linear, c, &mut state.shear);
         let r = c.effective_radius;
         let kr = p.linear.shear_stiffness * r * r;
-        let old = state.couple.norm_squared();
-        let mut couple = state.couple;
-        if old > 0.0 {
-            let planar = D::angular_across(couple, c.normal);
-            let p2 = planar.norm_squared();
-            couple = if p2 > 0.0 {
-                planar * (old / p2).sqrt()
-            } else {
-                D::Angular::ZERO
-            };
-        }
+        let mut couple = D::angular_turned_into_plane(state.couple, c.normal);
         couple -= D::angular_across(c.relative_spin, c.normal) * (kr * c.dt);
         let limit = p.rolling_friction * r * out.normal_force.max(0.0);
         let trial2 = couple.norm_squared();

@@ -77,6 +77,30 @@ pub trait Vector:
     fn all_finite(self) -> bool {
         (0..Self::N).all(|i| self.get(i).is_finite())
     }
+    /// This vector turned into the plane normal to the unit `normal`, keeping its magnitude:
+    /// its part along the normal removed, the rest scaled by sqrt(1 + x), x = s^2 / p^2 (s
+    /// the part removed, p what is left). How a stored shear force or moment follows its
+    /// contact plane as the plane turns. The plane turns little in a step, so x is usually
+    /// tiny: below 1e-8, 1 + x/2 is exact to x^2/8 < 2e-17, well under an ulp, and needs no
+    /// square root. A zero vector stays as it is; one along the normal becomes zero.
+    #[inline(always)]
+    fn turned_into_plane(self, normal: Self) -> Self {
+        let old = self.norm_squared();
+        if old > 0.0 {
+            let off_plane = self.dot(normal);
+            let projected = self - normal * off_plane;
+            let (p2, s2) = (projected.norm_squared(), off_plane * off_plane);
+            if p2 <= 0.0 {
+                Self::ZERO
+            } else if s2 < 1e-8 * p2 {
+                projected * (1.0 + 0.5 * (s2 / p2))
+            } else {
+                projected * (old / p2).sqrt()
+            }
+        } else {
+            self
+        }
+    }
 }
 
 impl Vector for f64 {
@@ -207,6 +231,9 @@ pub trait Dim:
     fn angular_across(w: Self::Angular, n: Self::Vector) -> Self::Angular {
         Self::cross(n, Self::spin_velocity(w, n))
     }
+    /// A couple kept across the unit normal `n` as `n` turns ([`Vector::turned_into_plane`]
+    /// in 3D); in 2D every couple is across the plane's normal already, and is returned as is.
+    fn angular_turned_into_plane(w: Self::Angular, n: Self::Vector) -> Self::Angular;
 }
 
 /// Lanes of a dimension's vectors.
@@ -240,6 +267,10 @@ impl Dim for D2 {
     #[inline]
     fn cross(r: DVec2, f: DVec2) -> f64 {
         r.x * f.y - r.y * f.x
+    }
+    #[inline]
+    fn angular_turned_into_plane(w: f64, _: DVec2) -> f64 {
+        w
     }
     #[inline]
     fn spin_velocity(w: f64, r: DVec2) -> DVec2 {
@@ -304,6 +335,10 @@ impl Dim for D3 {
     #[inline]
     fn cross(r: DVec3, f: DVec3) -> DVec3 {
         r.cross(f)
+    }
+    #[inline]
+    fn angular_turned_into_plane(w: DVec3, n: DVec3) -> DVec3 {
+        w.turned_into_plane(n)
     }
     #[inline]
     fn spin_velocity(w: DVec3, r: DVec3) -> DVec3 {

@@ -1,10 +1,15 @@
 //! Bonded rock in the laboratory: material genesis (reproducible bit for bit on any thread
-//! count, in 2D and 3D, boxes and cylinders) and the uniaxial compression test (the platens'
+//! count, in 2D and 3D, boxes and cylinders), the uniaxial compression test (the platens'
 //! stress equals the sample's own average stress, the energy ledger closes through the
-//! post-peak, the moduli and the crack-initiation stress come out ordered).
+//! post-peak, the moduli and the crack-initiation stress come out ordered), the Brazilian
+//! test, and the confined tests (unconfined, they give the UCS test's peak; their servos hold
+//! the confinement; their peaks rise with it along a Mohr-Coulomb line).
 
 use dem::lab::packing::UniformRadii;
-use dem::lab::{brazilian, uniaxial, BondedMaterial, BondedSample, GenesisSpec, LabError, Loading, SampleShape};
+use dem::lab::{
+    brazilian, confined, strength_envelope, uniaxial, BondedMaterial, BondedSample, ConfinedResult, Confinement,
+    GenesisSpec, LabError, Loading, SampleShape,
+};
 use dem::prelude::*;
 
 /// A 2D sample `width` x 2 `width` at resolution `l`.
@@ -215,4 +220,108 @@ fn a_brazilian_disc_splits_in_tension() {
     );
     let mut box_sample = BondedSample::generate(spec_2d(0.5, 6.0, 1)).unwrap();
     assert!(brazilian(&mut box_sample, &Loading::default()).is_err());
+}
+
+/// The largest departure of the lateral stress from the confinement up to the peak, relative
+/// to the confinement.
+fn servo_error(r: &ConfinedResult) -> f64 {
+    let peak_at = r.curve.iter().position(|c| c.axial_stress == r.peak).unwrap();
+    r.curve[..=peak_at]
+        .iter()
+        .map(|c| (c.lateral_stress - r.confinement).abs() / r.confinement)
+        .fold(0.0, f64::max)
+}
+
+/// Biaxial tests of a 1 m x 2 m sample at L10: unconfined, the peak is the UCS test's within
+/// 1% (measured 0.2%: the same sample, its side walls following it out); confined at 5, 10
+/// and 20 MPa the side walls' servos hold sigma_3 within 3% up to the peak (measured 2.4%),
+/// the peaks rise, and the Mohr-Coulomb line through the four peaks fits each within 3% of
+/// sigma_1, with a friction angle between 20 and 50 degrees (measured 39.5) and a positive
+/// cohesion. A cylinder is refused.
+#[test]
+#[ignore = "heavy: four biaxial tests and a UCS test to post-peak (CI runs it in release)"]
+fn biaxial_tests_give_a_mohr_coulomb_envelope() {
+    let sample = BondedSample::generate(spec_2d(1.0, 10.0, 1)).unwrap();
+    let loading = Loading::default();
+    let ucs = uniaxial(&mut sample.clone(), &loading).unwrap();
+    let confinements: Vec<Confinement> = [0.0, 5e6, 10e6, 20e6]
+        .iter()
+        .map(|&s| Confinement::new(s).unwrap())
+        .collect();
+    let env = strength_envelope(&sample, &loading, &confinements).unwrap();
+    let unconfined = &env.tests[0];
+    let gap = (unconfined.peak - ucs.peak).abs() / ucs.peak;
+    assert!(gap < 0.01, "unconfined {} against UCS {}", unconfined.peak, ucs.peak);
+    for t in &env.tests[1..] {
+        assert!(
+            servo_error(t) < 0.03,
+            "sigma_3 {}: servo {}",
+            t.confinement,
+            servo_error(t)
+        );
+    }
+    assert!(env.tests.windows(2).all(|w| w[1].peak > w[0].peak));
+    let worst_fit = env
+        .tests
+        .iter()
+        .map(|t| (env.intercept + env.slope * t.confinement - t.peak).abs() / t.peak)
+        .fold(0.0, f64::max);
+    let phi = env.friction_angle.to_degrees();
+    assert!(
+        worst_fit < 0.03 && (20.0..50.0).contains(&phi) && env.cohesion > 0.0,
+        "{env:?}"
+    );
+    for t in &env.tests {
+        println!(
+            "sigma_3 {:>4.1} MPa: peak {:.1} MPa, E {:.1} GPa, nu {:.3}, servo {:.2e}",
+            t.confinement / 1e6,
+            t.peak / 1e6,
+            t.young / 1e9,
+            t.poisson,
+            if t.confinement > 0.0 { servo_error(t) } else { 0.0 }
+        );
+    }
+    println!(
+        "UCS {:.1} MPa (gap {gap:.1e}); phi {phi:.1} deg, c {:.1} MPa, fit {worst_fit:.1e}",
+        ucs.peak / 1e6,
+        env.cohesion / 1e6
+    );
+    let mut spec = spec_2d(1.0, 6.0, 1);
+    spec.size = dem::core::glam::DVec2::new(1.0, 1.0);
+    spec.shape = SampleShape::Cylinder;
+    let mut disc = BondedSample::generate(spec).unwrap();
+    assert!(matches!(
+        confined(&mut disc, &loading, &Confinement::new(1e6).unwrap()),
+        Err(LabError::Input(_))
+    ));
+}
+
+/// Triaxial tests of a 0.1 x 0.1 x 0.2 m prism (283 spheres), at 0.5 /s (quasi-static at
+/// this size: 0.02 /s moves the peaks by under 1%): unconfined, the UCS test's peak within
+/// 2%; at 10 MPa the four side walls hold sigma_3 within 3% to the peak and the peak rises
+/// above the unconfined one by more than sigma_3.
+#[test]
+#[ignore = "heavy: two triaxial tests and a UCS test (CI runs it in release)"]
+fn triaxial_tests_of_a_prism() {
+    let size = dem::core::glam::DVec3::new(0.1, 0.1, 0.2);
+    let spec = GenesisSpec::<D3>::new(size, 0.0125, BondedMaterial::granite_2004(), 2).unwrap();
+    let sample = BondedSample::generate(spec).unwrap();
+    let loading = Loading {
+        strain_rate: 0.5,
+        ..Loading::default()
+    };
+    let ucs = uniaxial(&mut sample.clone(), &loading).unwrap();
+    let free = confined(&mut sample.clone(), &loading, &Confinement::new(0.0).unwrap()).unwrap();
+    let held = confined(&mut sample.clone(), &loading, &Confinement::new(10e6).unwrap()).unwrap();
+    let gap = (free.peak - ucs.peak).abs() / ucs.peak;
+    println!(
+        "3D: UCS {:.1}, unconfined {:.1}, at 10 MPa {:.1} MPa; servo {:.2e}",
+        ucs.peak / 1e6,
+        free.peak / 1e6,
+        held.peak / 1e6,
+        servo_error(&held)
+    );
+    assert!(gap < 0.02, "{gap}");
+    assert!(servo_error(&held) < 0.03);
+    assert!(held.peak > free.peak + 10e6);
 }

@@ -13,7 +13,8 @@
 //! (k_n dt + c_n) v / A = alpha (sigma_target - sigma): the error shrinks by the factor
 //! (1 - alpha) per step whatever the number of contacts, stable for 0 < alpha < 1. (Without
 //! the c_n term a stiff dashpot turns the servo into an oscillator.)
-//! Without contacts the wall approaches at the maximum speed.
+//! Without contacts the wall approaches at the maximum speed (it stays where it is when its
+//! target is zero).
 
 use crate::wall::{wall_distance, WallDim};
 use dem_core::{finite_vector, non_negative, positive, Dim, InputError, Vector};
@@ -236,8 +237,11 @@ impl<D: WallDim> Boundary<D> {
         let error = s.target_stress - self.stress(s.direction, s.area);
         let speed = if self.normal_stiffness > 0.0 {
             s.gain_fraction * s.area / (self.normal_stiffness * dt + self.normal_damping) * error
-        } else {
+        } else if error != 0.0 {
             s.max_speed * error.signum()
+        } else {
+            // Nothing to correct (a zero target and no contact): the wall stays.
+            0.0
         };
         self.velocity = s.direction * speed.clamp(-s.max_speed, s.max_speed);
     }

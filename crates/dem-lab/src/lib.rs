@@ -4,11 +4,13 @@
 //! cycle (dem-core): seeded packings ([`packing`]), the biaxial test of a granular sample
 //! ([`biaxial`]), silos and hoppers with Beverloo's law ([`silo`]), and bonded rock: its
 //! micro-properties ([`rock`]), material genesis in a servo-controlled vessel ([`genesis`],
-//! [`vessel`]), platens ([`platens`]), the uniaxial compression test ([`ucs`]) and the
-//! Brazilian test ([`mod@brazilian`]). Confined tests and calibration will join them here.
+//! [`vessel`]), platens ([`platens`]), the uniaxial compression test ([`ucs`]), the
+//! Brazilian test ([`mod@brazilian`]) and the confined tests with their Mohr-Coulomb envelope
+//! ([`mod@confined`]). Calibration will join them here.
 
 pub mod biaxial;
 pub mod brazilian;
+pub mod confined;
 pub mod genesis;
 pub mod packing;
 pub mod platens;
@@ -19,6 +21,7 @@ pub mod vessel;
 
 pub use biaxial::{Biaxial, BiaxialSpec, BiaxialState};
 pub use brazilian::{brazilian, BrazilianPoint, BrazilianResult};
+pub use confined::{confined, strength_envelope, ConfinedPoint, ConfinedResult, Confinement, StrengthEnvelope};
 pub use genesis::{BondedSample, GenesisReport, GenesisSpec, RockSimulation, RockStages, SampleShape};
 pub use platens::{Loading, Platens};
 pub use rock::BondedMaterial;
@@ -52,6 +55,15 @@ pub enum LabError {
         target: f64,
         /// Steps taken.
         steps: u64,
+    },
+    /// The peaks of confined tests do not rise faster than their confinement.
+    #[error(
+        "the peaks rise with the confinement by {slope} (d sigma_1 / d sigma_3 <= 1): no Mohr-Coulomb \
+         friction angle; check the tests' curves"
+    )]
+    NoEnvelope {
+        /// The fitted slope.
+        slope: f64,
     },
     /// A test ended with too few records to derive a result from.
     #[error("{records} records for {what}")]

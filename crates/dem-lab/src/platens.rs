@@ -72,15 +72,17 @@ pub struct Platens {
     high: usize,
     axis: usize,
     /// Their distance when placed (m).
-    initial_gap: f64,
+    placed_gap: f64,
+    /// Their closure when the loading started (m), and their distance then.
+    origin: f64,
+    start_gap: f64,
     /// Steps between records.
     record_every: u64,
 }
 
 impl Platens {
-    /// Places platens of friction `loading.platen_friction` on the grains' extremes along
-    /// `axis` and sets them approaching at `loading.strain_rate` times their distance (half
-    /// each); the energy ledger is rebased so that it covers the test.
+    /// Places platens of friction `loading.platen_friction` (wall material 1) on the grains'
+    /// extremes along `axis` and starts them ([`Platens::start`]).
     pub fn install<D: WallDim>(sim: &mut RockSimulation<D>, axis: usize, loading: &Loading) -> Result<Self, LabError> {
         loading.validate()?;
         let (lo, hi) = grain_extent(sim.world.particles());
@@ -92,25 +94,50 @@ impl Platens {
         contacts.set_params(params)?;
         let low = contacts.add_wall(D::half_space(lo, D::unit(axis))?, 1)?;
         let high = contacts.add_wall(D::half_space(hi, D::unit(axis) * -1.0)?, 1)?;
-        let initial_gap = hi.get(axis) - lo.get(axis);
-        let speed = loading.strain_rate * initial_gap;
-        contacts.set_wall_velocity(low, D::unit(axis) * (0.5 * speed), Default::default())?;
-        contacts.set_wall_velocity(high, D::unit(axis) * (-0.5 * speed), Default::default())?;
-        let dt = sim.estimate_time_step().ok_or(dem_core::StepError::NoStiffness)?;
-        sim.world.rebase_energy();
-        let record_every = ((loading.record_strain / (loading.strain_rate * dt)).round() as u64).max(1);
-        Ok(Self {
+        let mut platens = Self::on_walls((low, high), axis, hi.get(axis) - lo.get(axis));
+        platens.start(sim, loading)?;
+        Ok(platens)
+    }
+
+    /// Walls `low` and `high` of the contact stage, placed `gap` apart along `axis` (normals
+    /// +axis and -axis), as platens at rest.
+    pub fn on_walls((low, high): (usize, usize), axis: usize, gap: f64) -> Self {
+        Self {
             low,
             high,
             axis,
-            initial_gap,
-            record_every,
-        })
+            placed_gap: gap,
+            origin: 0.0,
+            start_gap: gap,
+            record_every: 1,
+        }
     }
 
-    /// Their distance when placed (m).
+    /// Sets them approaching at `loading.strain_rate` times their distance now (half each),
+    /// whatever moved them before (a servo); strain is measured from here, and the energy
+    /// ledger is rebased so that it covers the test.
+    pub fn start<D: WallDim>(&mut self, sim: &mut RockSimulation<D>, loading: &Loading) -> Result<(), LabError> {
+        loading.validate()?;
+        self.origin = self.closure(sim);
+        self.start_gap = self.placed_gap - self.origin;
+        let speed = loading.strain_rate * self.start_gap;
+        let (axis, contacts) = (D::unit(self.axis), &mut sim.stages.0);
+        contacts.set_wall_velocity(self.low, axis * (0.5 * speed), Default::default())?;
+        contacts.set_wall_velocity(self.high, axis * (-0.5 * speed), Default::default())?;
+        let dt = sim.estimate_time_step().ok_or(dem_core::StepError::NoStiffness)?;
+        sim.world.rebase_energy();
+        self.record_every = ((loading.record_strain / (loading.strain_rate * dt)).round() as u64).max(1);
+        Ok(())
+    }
+
+    /// Their distance when the loading started (m).
     pub fn initial_gap(&self) -> f64 {
-        self.initial_gap
+        self.start_gap
+    }
+
+    /// Their distance now (m).
+    pub fn gap<D: WallDim>(&self, sim: &RockSimulation<D>) -> f64 {
+        self.placed_gap - self.closure(sim)
     }
 
     /// Steps between records, from the loading's record strain.
@@ -118,11 +145,16 @@ impl Platens {
         self.record_every
     }
 
-    /// Their closure since placed, as a fraction of the first distance.
-    pub fn strain<D: WallDim>(&self, sim: &RockSimulation<D>) -> f64 {
+    /// How far they have closed since placed (m).
+    fn closure<D: WallDim>(&self, sim: &RockSimulation<D>) -> f64 {
         let walls = sim.stages.0.walls();
         let d = |k: usize| walls[k].displacement().get(self.axis);
-        (d(self.low) - d(self.high)) / self.initial_gap
+        d(self.low) - d(self.high)
+    }
+
+    /// Their closure since the loading started, as a fraction of their distance then.
+    pub fn strain<D: WallDim>(&self, sim: &RockSimulation<D>) -> f64 {
+        (self.closure(sim) - self.origin) / self.start_gap
     }
 
     /// The compressive load on them (N; 2D: per unit thickness), the mean of the two.

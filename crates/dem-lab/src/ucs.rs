@@ -254,26 +254,12 @@ pub fn crack_counts<D: dem_core::Dim>(breaks: &[dem_bonded::BondBreak<D>]) -> (u
 
 /// E, nu and sigma_ci from the curve (see the module docs).
 fn analyse(curve: Vec<UcsPoint>, peak: f64, peak_at: usize, steps: u64) -> Result<UcsResult, LabError> {
-    let window: Vec<&UcsPoint> = curve[..=peak_at]
-        .iter()
-        .filter(|c| (0.4 * peak..=0.6 * peak).contains(&c.axial_stress))
-        .collect();
-    if window.len() < 3 {
-        return Err(LabError::TooFewRecords {
-            records: window.len(),
-            what: "the moduli at 50% of the peak (lower the record strain)",
-        });
-    }
-    let slope = |y: &dyn Fn(&UcsPoint) -> f64| {
-        let n = window.len() as f64;
-        let mx = window.iter().map(|c| c.axial_strain).sum::<f64>() / n;
-        let my = window.iter().map(|c| y(c)).sum::<f64>() / n;
-        let sxy: f64 = window.iter().map(|c| (c.axial_strain - mx) * (y(c) - my)).sum();
-        let sxx: f64 = window.iter().map(|c| (c.axial_strain - mx).powi(2)).sum();
-        sxy / sxx
-    };
-    let young = slope(&|c| c.axial_stress);
-    let poisson = -slope(&|c| c.lateral_strain);
+    let (young, poisson) = half_peak_tangents(
+        curve[..=peak_at]
+            .iter()
+            .map(|c| (c.axial_strain, c.axial_stress, c.lateral_strain)),
+        peak,
+    )?;
     let at_peak = curve[peak_at].cracks();
     let crack_initiation = curve[..=peak_at]
         .iter()
@@ -288,4 +274,26 @@ fn analyse(curve: Vec<UcsPoint>, peak: f64, peak_at: usize, steps: u64) -> Resul
         crack_initiation,
         steps,
     })
+}
+
+/// Young's modulus and Poisson's ratio as tangents at 50% of the peak `peak` of a loading
+/// curve's pre-peak records (axial strain, stress, lateral strain): least-squares slopes of the
+/// stress and of the lateral strain against the axial strain over the records whose stress
+/// lies in [0.4, 0.6] of the peak, E = d sigma / d e_a and nu = -d e_l / d e_a.
+pub(crate) fn half_peak_tangents(
+    records: impl Iterator<Item = (f64, f64, f64)>,
+    peak: f64,
+) -> Result<(f64, f64), LabError> {
+    let window: Vec<(f64, f64, f64)> = records.filter(|c| (0.4 * peak..=0.6 * peak).contains(&c.1)).collect();
+    let slope = |y: fn(&(f64, f64, f64)) -> f64| {
+        let points: Vec<(f64, f64)> = window.iter().map(|c| (c.0, y(c))).collect();
+        dem_core::verify::linear_fit(&points).map(|fit| fit.0)
+    };
+    match (slope(|c| c.1), slope(|c| c.2)) {
+        (Some(young), Some(lateral)) if window.len() >= 3 => Ok((young, -lateral)),
+        _ => Err(LabError::TooFewRecords {
+            records: window.len(),
+            what: "the moduli at 50% of the peak (lower the record strain)",
+        }),
+    }
 }

@@ -22,11 +22,22 @@ impl<D: WallDim> Vessel<D> {
         hi: D::Vector,
         material: u32,
     ) -> Result<Self, InputError> {
+        Self::install_each(stage, lo, hi, |_| material)
+    }
+
+    /// [`Vessel::install`] with wall `k` of material `material(k)` (a cell whose ends are
+    /// platens and whose sides are frictionless, say).
+    pub fn install_each<L: ContactLaw<D>>(
+        stage: &mut ContactStage<D, L>,
+        lo: D::Vector,
+        hi: D::Vector,
+        material: impl Fn(usize) -> u32,
+    ) -> Result<Self, InputError> {
         let first = stage.walls().len();
         let vessel = Self { lo, hi, first };
         for k in 0..2 * D::DIM {
             let at = if k.is_multiple_of(2) { lo } else { hi };
-            stage.add_wall(D::half_space(at, vessel.inward(k))?, material)?;
+            stage.add_wall(D::half_space(at, vessel.inward(k))?, material(k))?;
         }
         Ok(vessel)
     }

@@ -7,8 +7,8 @@
 
 use dem::lab::packing::UniformRadii;
 use dem::lab::{
-    brazilian, confined, strength_envelope, uniaxial, BondedMaterial, BondedSample, ConfinedResult, Confinement,
-    GenesisSpec, LabError, Loading, SampleShape,
+    brazilian, calibrate, confined, strength_envelope, uniaxial, BondedMaterial, BondedSample, CalibrationSpec,
+    ConfinedResult, Confinement, GenesisSpec, LabError, Loading, SampleShape, Targets, Tolerances,
 };
 use dem::prelude::*;
 
@@ -324,4 +324,53 @@ fn triaxial_tests_of_a_prism() {
     assert!(gap < 0.02, "{gap}");
     assert!(servo_error(&held) < 0.03);
     assert!(held.peak > free.peak + 10e6);
+}
+
+/// Two trials of a calibration on a small sample with tolerances it cannot meet: it stops
+/// with a typed error that carries both. The first trial is the starting material with the
+/// stiffness ratio of the Voigt estimate for the target nu, (1 + nu) / (1 - 3 nu) in 2D; the
+/// second scales the moduli by E_target / E and the strengths by UCS_target / UCS of the
+/// first, and sets the ratio the Voigt estimate gives for the target shifted by the first's
+/// miss; E moves towards its target. A target nu beyond what a 2D packing can give is
+/// refused, named.
+#[test]
+fn calibration_updates_by_its_rules_and_stops_with_its_trials() {
+    let mut spec = CalibrationSpec::new(spec_2d(0.5, 6.0, 1), vec![1], Targets::lac_du_bonnet());
+    spec.tolerances = Tolerances {
+        young: 1e-9,
+        poisson: 1e-9,
+        ucs: 1e-9,
+    };
+    spec.max_trials = 2;
+    let Err(LabError::NotCalibrated(c)) = calibrate(&spec) else {
+        panic!("a calibration to 1e-9 cannot succeed in two trials")
+    };
+    assert_eq!(c.trials.len(), 2);
+    let t = Targets::lac_du_bonnet();
+    let (a, b) = (c.trials[0], c.trials[1]);
+    let start = BondedMaterial::granite_2004();
+    let voigt = |nu: f64| (1.0 + nu) / (1.0 - 3.0 * nu);
+    let voigt_nu = |r: f64| (r - 1.0) / (3.0 * r + 1.0);
+    let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * y.abs();
+    assert!(close(a.material.contact_stiffness_ratio, voigt(t.poisson)));
+    assert_eq!(a.material.cement_stiffness_ratio, a.material.contact_stiffness_ratio);
+    assert!(close(
+        b.material.contact_modulus,
+        start.contact_modulus * t.young / a.young
+    ));
+    assert!(close(
+        b.material.cement_modulus,
+        start.cement_modulus * t.young / a.young
+    ));
+    let aim = t.poisson - (a.poisson - voigt_nu(a.material.contact_stiffness_ratio));
+    assert!(close(b.material.contact_stiffness_ratio, voigt(aim)), "{b:?}");
+    let mean = |m: &BondedMaterial| match m.strengths.tensile {
+        dem::bonded::Spread::Normal { mean, .. } => mean,
+        other => panic!("{other:?}"),
+    };
+    assert!(close(mean(&b.material), mean(&start) * t.ucs / a.ucs));
+    assert!((b.young - t.young).abs() < (a.young - t.young).abs(), "{a:?} {b:?}");
+    spec.targets.poisson = 0.4;
+    let e = calibrate(&spec).unwrap_err().to_string();
+    assert!(e.contains("Poisson") && e.contains("0.4"), "{e}");
 }

@@ -49,6 +49,22 @@ impl Spread {
         Ok(())
     }
 
+    /// The same distribution with every draw times `factor` (> 0): a constant, a normal's
+    /// mean and deviation, a Weibull's scale.
+    pub fn scaled(self, factor: f64) -> Self {
+        match self {
+            Spread::Constant(v) => Spread::Constant(v * factor),
+            Spread::Normal { mean, std_dev } => Spread::Normal {
+                mean: mean * factor,
+                std_dev: std_dev * factor,
+            },
+            Spread::Weibull { scale, shape } => Spread::Weibull {
+                scale: scale * factor,
+                shape,
+            },
+        }
+    }
+
     /// One draw.
     pub fn sample<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
         match *self {
@@ -112,6 +128,10 @@ mod tests {
         );
         assert!((m / em - 1.0).abs() < 1e-2 && (s / es - 1.0).abs() < 1e-2, "{m} {s}");
         assert_eq!(moments(Spread::Constant(3.0), 10), (3.0, 0.0));
+        // Scaled, every draw is the same draw times the factor.
+        let w = Spread::Weibull { scale: 5.0, shape: 2.0 };
+        let (a, b) = (moments(w, 1000), moments(w.scaled(3.0), 1000));
+        assert!((b.0 - 3.0 * a.0).abs() < 1e-12 * b.0 && (b.1 - 3.0 * a.1).abs() < 1e-12 * b.1);
     }
 
     /// A normal of mean 1 and deviation 2 keeps only its positive draws.

@@ -351,14 +351,7 @@ pub fn strength_envelope<D: WallDim>(
     loading: &Loading,
     confinements: &[Confinement],
 ) -> Result<StrengthEnvelope, LabError> {
-    let run = |c: &Confinement| confined(&mut sample.clone(), loading, c);
-    #[cfg(feature = "parallel")]
-    let tests: Vec<Result<ConfinedResult, LabError>> = {
-        use rayon::prelude::*;
-        confinements.par_iter().map(run).collect()
-    };
-    #[cfg(not(feature = "parallel"))]
-    let tests: Vec<Result<ConfinedResult, LabError>> = confinements.iter().map(run).collect();
+    let tests = crate::map_items(confinements, |c| confined(&mut sample.clone(), loading, c));
     let tests = tests.into_iter().collect::<Result<Vec<_>, _>>()?;
     let peaks: Vec<(f64, f64)> = tests.iter().map(|t| (t.confinement, t.peak)).collect();
     let (intercept, slope, friction_angle, cohesion) = StrengthEnvelope::fit(&peaks)?;

@@ -6,10 +6,12 @@
 //! micro-properties ([`rock`]), material genesis in a servo-controlled vessel ([`genesis`],
 //! [`vessel`]), platens ([`platens`]), the uniaxial compression test ([`ucs`]), the
 //! Brazilian test ([`mod@brazilian`]) and the confined tests with their Mohr-Coulomb envelope
-//! ([`mod@confined`]). Calibration will join them here.
+//! ([`mod@confined`]), and the calibration of a material to macroscopic targets
+//! ([`mod@calibrate`]).
 
 pub mod biaxial;
 pub mod brazilian;
+pub mod calibrate;
 pub mod confined;
 pub mod genesis;
 pub mod packing;
@@ -21,6 +23,7 @@ pub mod vessel;
 
 pub use biaxial::{Biaxial, BiaxialSpec, BiaxialState};
 pub use brazilian::{brazilian, BrazilianPoint, BrazilianResult};
+pub use calibrate::{calibrate, Calibration, CalibrationSpec, Targets, Tolerances, Trial};
 pub use confined::{confined, strength_envelope, ConfinedPoint, ConfinedResult, Confinement, StrengthEnvelope};
 pub use genesis::{BondedSample, GenesisReport, GenesisSpec, RockSimulation, RockStages, SampleShape};
 pub use platens::{Loading, Platens};
@@ -65,6 +68,14 @@ pub enum LabError {
         /// The fitted slope.
         slope: f64,
     },
+    /// A calibration used its trials without reaching its targets; it carries them all.
+    #[error(
+        "calibration stopped after {} trials short of its targets (last: {}); allow more trials, average \
+         over more seeds, or widen the tolerances",
+        .0.trials.len(),
+        .0.trials.last().map_or(String::new(), |t| format!("E {:.3e} Pa, nu {:.3}, UCS {:.3e} Pa", t.young, t.poisson, t.ucs))
+    )]
+    NotCalibrated(Box<calibrate::Calibration>),
     /// A test ended with too few records to derive a result from.
     #[error("{records} records for {what}")]
     TooFewRecords {
@@ -73,6 +84,20 @@ pub enum LabError {
         /// What needed them, and what to change.
         what: &'static str,
     },
+}
+
+/// `f` on every item, the results in the items' order: on rayon's threads with the
+/// `parallel` feature (independent tests, each the same on any number of threads).
+pub(crate) fn map_items<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync + Send) -> Vec<R> {
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        items.par_iter().map(f).collect()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        items.iter().map(f).collect()
+    }
 }
 
 /// A world of discs of density `density` at the placed centres and radii.

@@ -62,6 +62,30 @@ impl BondedMaterial {
         }
     }
 
+    /// This material with both moduli E_c and E_c_bar times `factor`: every stiffness scales
+    /// with it, and so do the macroscopic moduli.
+    pub fn with_moduli_scaled(mut self, factor: f64) -> Self {
+        self.contact_modulus *= factor;
+        self.cement_modulus *= factor;
+        self
+    }
+
+    /// This material with both stiffness ratios k_n / k_s and kn_bar / ks_bar set to `ratio`,
+    /// as the 2004 paper keeps them: the ratio sets Poisson's ratio.
+    pub fn with_stiffness_ratio(mut self, ratio: f64) -> Self {
+        self.contact_stiffness_ratio = ratio;
+        self.cement_stiffness_ratio = ratio;
+        self
+    }
+
+    /// This material with every bond strength (both spreads) times `factor`: the strength of
+    /// the rock follows.
+    pub fn with_strengths_scaled(mut self, factor: f64) -> Self {
+        self.strengths.tensile = self.strengths.tensile.scaled(factor);
+        self.strengths.shear = self.strengths.shear.scaled(factor);
+        self
+    }
+
     /// Checks every value, naming the first out of range.
     pub fn validate(&self) -> Result<(), InputError> {
         positive("grain density", self.density)?;

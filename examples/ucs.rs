@@ -21,15 +21,19 @@
 //! it; `--seeds`: 3 by default; `--rate-check`: the resolution of the rate check, 20). The
 //! floaters column gives the grains removed and those bonded across gaps (genesis, step 3).
 //! Writes to --out: each test's curve as CSV, the stress-strain curves (axial stress against
-//! axial and lateral strain) and the crack map of seed 1 at each resolution as PNG, and its
-//! final state (grains, bonds and contacts, cracks) as VTK.
+//! axial and lateral strain) and the crack map of seed 1 at each resolution as PNG, its VTK
+//! frames (grains, bonds and contacts, the cracks so far) every 2e-4 of axial strain, and
+//! its final state as VTK.
 
 use dem::core::glam::DVec2;
 use dem::core::verify::Verdict;
 use dem::core::History;
 use dem::core::D2;
 use dem::lab::packing::UniformRadii;
-use dem::lab::{brazilian, uniaxial, BondedMaterial, BondedSample, GenesisSpec, Loading, SampleShape, UcsResult};
+use dem::lab::{
+    brazilian, uniaxial_observed, BondedMaterial, BondedSample, GenesisSpec, Loading, RockSimulation, SampleShape,
+    UcsResult,
+};
 use dem_cli::{has_flag, out_dir_from_args, parsed_flag, Finish};
 use std::path::Path;
 use std::time::Instant;
@@ -52,14 +56,37 @@ fn sample(size: DVec2, shape: SampleShape, l: f64, seed: u64) -> BondedSample<D2
     BondedSample::generate(spec).expect("genesis")
 }
 
-fn run(l: f64, seed: u64, spec: &Loading) -> (Run, BondedSample<D2>) {
+/// Closure between VTK frames of a test.
+const FRAME_STRAIN: f64 = 2e-4;
+
+/// Frame `k` of a test: grains, contacts and bonds, and the cracks so far, as VTK.
+fn write_frame(dir: &Path, name: &str, k: usize, sim: &RockSimulation<D2>) {
+    let at = |what: &str| dir.join(format!("{name}_{what}_{k:03}.vtk"));
+    dem::vtk::write_particles(&at("grains"), &sim.world).expect("write VTK");
+    dem::vtk::write_contacts(&at("forces"), &sim.world, &sim.stages).expect("write VTK");
+    dem::vtk::write_breaks(&at("cracks"), sim.stages.1.breaks()).expect("write VTK");
+}
+
+fn run(l: f64, seed: u64, spec: &Loading, frames: Option<&Path>) -> (Run, BondedSample<D2>) {
     let start = Instant::now();
     let mut s = sample(DVec2::new(1.0, 2.0), SampleShape::Box, l, seed);
     let genesis_s = start.elapsed().as_secs_f64();
     let (grains, bonds) = (s.report.grains, s.report.bonds);
     let floaters = (s.report.floaters_removed, s.report.floaters_bonded);
     let start = Instant::now();
-    let result = uniaxial(&mut s, spec).expect("UCS test");
+    // Seed 1 writes VTK frames every FRAME_STRAIN of closure (ParaView reads each numbered
+    // series as one in time).
+    let mut next_frame = 0.0;
+    let mut frame = 0;
+    let name = format!("ucs_L{l}_seed{seed}_frame");
+    let result = uniaxial_observed(&mut s, spec, |point, sim| {
+        if let Some(dir) = frames.filter(|_| seed == 1 && point.axial_strain >= next_frame) {
+            write_frame(dir, &name, frame, sim);
+            frame += 1;
+            next_frame += FRAME_STRAIN;
+        }
+    })
+    .expect("UCS test");
     let test = Run {
         grains,
         floaters,
@@ -162,7 +189,7 @@ fn main() {
     for &l in &resolutions {
         let runs: Vec<Run> = (1..=seeds)
             .map(|seed| {
-                let (r, s) = run(l, seed, &spec);
+                let (r, s) = run(l, seed, &spec, out.as_deref());
                 if let Some(dir) = &out {
                     write_outputs(dir, l, seed, &r.result, &s);
                 }
@@ -205,7 +232,7 @@ fn main() {
     };
     let started = Instant::now();
     let slow: Vec<f64> = (1..=seeds)
-        .map(|seed| run(check_at, seed, &slow_spec).0.result.peak)
+        .map(|seed| run(check_at, seed, &slow_spec, None).0.result.peak)
         .collect();
     let slow_s = started.elapsed().as_secs_f64();
     let fast = mean_peaks
@@ -215,7 +242,7 @@ fn main() {
         .unwrap_or_else(|| {
             mean_sd(
                 &(1..=seeds)
-                    .map(|seed| run(check_at, seed, &spec).0.result.peak)
+                    .map(|seed| run(check_at, seed, &spec, None).0.result.peak)
                     .collect::<Vec<_>>(),
             )
             .0

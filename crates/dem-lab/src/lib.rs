@@ -29,7 +29,7 @@ pub use genesis::{BondedSample, GenesisReport, GenesisSpec, RockSimulation, Rock
 pub use platens::{Loading, Platens};
 pub use rock::BondedMaterial;
 pub use silo::{beverloo_fit, Silo, SiloSpec};
-pub use ucs::{uniaxial, UcsPoint, UcsResult};
+pub use ucs::{uniaxial, uniaxial_observed, UcsPoint, UcsResult};
 pub use vessel::Vessel;
 
 use dem_core::glam::DVec2;

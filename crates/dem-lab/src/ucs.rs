@@ -183,6 +183,16 @@ impl LateralGauge {
 /// Runs a UCS test on `sample` (which it loads: run it on a clone to keep the sample) with
 /// the platens along the last axis loading it as `loading` says. See the module docs.
 pub fn uniaxial<D: WallDim>(sample: &mut BondedSample<D>, loading: &Loading) -> Result<UcsResult, LabError> {
+    uniaxial_observed(sample, loading, |_, _| {})
+}
+
+/// [`uniaxial`], calling `observe` with every record and the simulation as it is then (to
+/// write frames of the test, say).
+pub fn uniaxial_observed<D: WallDim>(
+    sample: &mut BondedSample<D>,
+    loading: &Loading,
+    mut observe: impl FnMut(&UcsPoint, &crate::genesis::RockSimulation<D>),
+) -> Result<UcsResult, LabError> {
     loading.validate()?;
     let axis = D::DIM - 1;
     let shape = sample.spec.shape;
@@ -237,6 +247,7 @@ pub fn uniaxial<D: WallDim>(sample: &mut BondedSample<D>, loading: &Loading) -> 
         if point.axial_stress > peak {
             (peak, peak_at) = (point.axial_stress, curve.len());
         }
+        observe(&point, sim);
         curve.push(point);
         if loading.is_over(point.axial_stress, peak, point.axial_strain) {
             break;

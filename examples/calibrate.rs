@@ -20,8 +20,8 @@ use dem::core::History;
 use dem::core::D2;
 use dem::lab::packing::UniformRadii;
 use dem::lab::{
-    brazilian, calibrate, BondedMaterial, BondedSample, CalibrationSpec, GenesisSpec, LabError, Loading, SampleShape,
-    Targets,
+    brazilian, calibrate, BondedMaterial, BondedSample, CalibrationSpec, GenesisSpec, Jaws, LabError, Loading,
+    SampleShape, Targets,
 };
 use dem_cli::{has_flag, out_dir_from_args, Finish};
 use std::time::Instant;
@@ -121,7 +121,7 @@ fn main() {
             s.shape = SampleShape::Cylinder;
             s.seed = seed;
             let mut disc = BondedSample::generate(s).expect("genesis");
-            brazilian(&mut disc, &Loading::default()).expect("Brazilian test")
+            brazilian(&mut disc, &Loading::default(), Jaws::Flat).expect("Brazilian test")
         })
         .collect();
     let sigma_t = discs.iter().map(|d| d.tensile_strength).sum::<f64>() / discs.len() as f64;

@@ -31,8 +31,8 @@ use dem::core::History;
 use dem::core::D2;
 use dem::lab::packing::UniformRadii;
 use dem::lab::{
-    brazilian, uniaxial_observed, BondedMaterial, BondedSample, GenesisSpec, Loading, RockSimulation, SampleShape,
-    UcsResult,
+    brazilian, uniaxial_observed, BondedMaterial, BondedSample, GenesisSpec, Jaws, Loading, RockSimulation,
+    SampleShape, UcsResult,
 };
 use dem_cli::{has_flag, out_dir_from_args, parsed_flag, Finish};
 use std::path::Path;
@@ -264,7 +264,7 @@ fn main() {
     let discs: Vec<(f64, bool)> = (1..=seeds)
         .map(|seed| {
             let mut disc = sample(DVec2::new(1.0, 1.0), SampleShape::Cylinder, 20.0, seed);
-            let r = brazilian(&mut disc, &spec).expect("Brazilian test");
+            let r = brazilian(&mut disc, &spec, Jaws::Flat).expect("Brazilian test");
             let last = r.curve.last().expect("records");
             (r.tensile_strength, last.tension_cracks > last.shear_cracks)
         })

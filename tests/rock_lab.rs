@@ -8,7 +8,7 @@
 use dem::lab::packing::UniformRadii;
 use dem::lab::{
     brazilian, calibrate, confined, strength_envelope, uniaxial, BondedMaterial, BondedSample, CalibrationSpec,
-    ConfinedResult, Confinement, GenesisSpec, LabError, Loading, SampleShape, Targets, Tolerances,
+    ConfinedResult, Confinement, GenesisSpec, Jaws, LabError, Loading, SampleShape, Targets, Tolerances,
 };
 use dem::prelude::*;
 
@@ -192,7 +192,7 @@ fn a_brazilian_disc_splits_in_tension() {
     spec.size = dem::core::glam::DVec2::new(1.0, 1.0);
     spec.shape = SampleShape::Cylinder;
     let mut disc = BondedSample::generate(spec).unwrap();
-    let r = brazilian(&mut disc, &Loading::default()).unwrap();
+    let r = brazilian(&mut disc, &Loading::default(), Jaws::Flat).unwrap();
     let last = r.curve.last().unwrap();
     println!(
         "Brazilian L20: D {:.4} m, peak {:.3e} N/m, sigma_t {:.2} MPa, cracks {} / {}, {} grains",
@@ -219,7 +219,7 @@ fn a_brazilian_disc_splits_in_tension() {
         r.tensile_strength
     );
     let mut box_sample = BondedSample::generate(spec_2d(0.5, 6.0, 1)).unwrap();
-    assert!(brazilian(&mut box_sample, &Loading::default()).is_err());
+    assert!(brazilian(&mut box_sample, &Loading::default(), Jaws::isrm()).is_err());
 }
 
 /// The largest departure of the lateral stress from the confinement up to the peak, relative
@@ -373,4 +373,39 @@ fn calibration_updates_by_its_rules_and_stops_with_its_trials() {
     spec.targets.poisson = 0.4;
     let e = calibrate(&spec).unwrap_err().to_string();
     assert!(e.contains("Poisson") && e.contains("0.4"), "{e}");
+}
+
+/// Curved jaws (ISRM: radius 1.5 times the disc's) on a disc of rough surface: each touches
+/// a grain of the disc (within 1e-12 of its radius) and no grain overlaps it; their circles'
+/// distance is the disc's extent along y within a grain diameter. A jaw of no length or a
+/// half angle beyond 90 degrees is refused.
+#[test]
+fn curved_jaws_hold_the_disc_without_overlap() {
+    let mut spec = spec_2d(0.5, 8.0, 2);
+    spec.size = dem::core::glam::DVec2::new(0.5, 0.5);
+    spec.shape = SampleShape::Cylinder;
+    let mut disc = BondedSample::generate(spec).unwrap();
+    let (lo, hi) = dem::lab::genesis::grain_extent(disc.sim.world.particles());
+    let platens = dem::lab::Platens::install_jaws(&mut disc.sim, 1, &Loading::default(), 1.5, 0.5).unwrap();
+    let p = disc.sim.world.particles();
+    for wall in disc.sim.stages.0.walls() {
+        let worst = (0..p.len())
+            .filter_map(|i| {
+                dem::contact::wall_distance::<D2>(wall.shape(), p.position()[i]).map(|(d, _, _)| p.radius()[i] - d)
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        let radius = 1.5 * 0.25 * ((hi.x - lo.x) + (hi.y - lo.y));
+        assert!(worst.abs() <= 1e-12 * radius, "{worst}");
+    }
+    let extent = hi.y - lo.y;
+    let diameter = 2.0 * disc.spec.radii.max;
+    assert!(
+        (platens.initial_gap() - extent).abs() < diameter,
+        "{} {extent}",
+        platens.initial_gap()
+    );
+    let centre = dem::core::glam::DVec2::ZERO;
+    assert!(D2::jaw(centre, dem::core::glam::DVec2::Y, 1.0, 2.0, 8, (0.0, 0.0)).is_err());
+    assert!(D2::jaw(centre, dem::core::glam::DVec2::ZERO, 1.0, 0.5, 8, (0.0, 0.0)).is_err());
+    assert!(D3::jaw(centre.extend(0.0), dem::core::glam::DVec3::Y, 1.0, 0.5, 8, (1.0, 1.0)).is_err());
 }

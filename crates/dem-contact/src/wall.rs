@@ -25,6 +25,21 @@ pub trait WallDim: Dim {
     /// The half-space wall (a line in 2D, a plane in 3D) through `point`, with `normal`
     /// pointing into the free side: the one wall shape both dimensions have.
     fn half_space(point: Self::Vector, normal: Self::Vector) -> Result<Self::Wall, InputError>;
+    /// A curved jaw: the arc of the circle of radius `radius` about `centre` (2D), or that arc
+    /// drawn out along z between `z` (3D; ignored in 2D), spanning `half_angle` (rad, in
+    /// (0, pi/2]) either side of the unit direction `facing` from the centre, as `segments`
+    /// straight pieces each touching the circle at its middle (a polyline; a mesh of
+    /// 2 `segments` triangles). Its concave side
+    /// holds a disc or cylinder of radius below `radius` about the same axis: the loading jaw
+    /// of the ISRM Brazilian test.
+    fn jaw(
+        centre: Self::Vector,
+        facing: Self::Vector,
+        radius: f64,
+        half_angle: f64,
+        segments: usize,
+        z: (f64, f64),
+    ) -> Result<Self::Wall, InputError>;
     /// The wall's surface for drawing, in its creation-time coordinates: vertices (3D, z = 0
     /// in 2D) and cells, each a list of vertex indices (line chains in 2D, triangles in 3D).
     /// Infinite walls are cut to a patch of half-width `extent` around their point.
@@ -154,6 +169,40 @@ impl Wall3 {
     }
 }
 
+/// The `segments + 1` vertices of the arc of radius `radius` about `centre` spanning
+/// `half_angle` either side of the unit direction `facing` (normalised here).
+fn arc(centre: DVec2, facing: DVec2, radius: f64, half_angle: f64, segments: usize) -> Result<Vec<DVec2>, InputError> {
+    positive("jaw radius", radius)?;
+    let facing = facing.try_normalize().ok_or(InputError::InvalidShape {
+        what: "jaw",
+        detail: format!("its facing direction {facing} has no length"),
+    })?;
+    if !(half_angle > 0.0 && half_angle <= std::f64::consts::FRAC_PI_2) {
+        return Err(InputError::OutOfRange {
+            what: "jaw half angle (rad)",
+            range: "(0, pi/2]",
+            value: half_angle,
+        });
+    }
+    if segments == 0 {
+        return Err(InputError::InvalidShape {
+            what: "jaw",
+            detail: "it needs one segment at least".into(),
+        });
+    }
+    let middle = facing.y.atan2(facing.x);
+    let step = 2.0 * half_angle / segments as f64;
+    // Vertices at radius / cos(step / 2): each piece touches the circle at its middle, so
+    // that the chain lies on or outside it and nothing inside the circle overlaps it.
+    let reach = radius / (0.5 * step).cos();
+    Ok((0..=segments)
+        .map(|k| {
+            let a = middle - half_angle + step * k as f64;
+            centre + DVec2::new(a.cos(), a.sin()) * reach
+        })
+        .collect())
+}
+
 fn towards<V: Vector>(x: V, p: V) -> Option<(V, V)> {
     let d = x - p;
     let len = d.norm();
@@ -171,6 +220,16 @@ impl WallDim for D2 {
     }
     fn half_space(point: DVec2, normal: DVec2) -> Result<Wall2, InputError> {
         Wall2::line(point, normal)
+    }
+    fn jaw(
+        centre: DVec2,
+        facing: DVec2,
+        radius: f64,
+        half_angle: f64,
+        segments: usize,
+        _: (f64, f64),
+    ) -> Result<Wall2, InputError> {
+        Wall2::polyline(&arc(centre, facing, radius, half_angle, segments)?)
     }
     fn outline(wall: &Wall2, extent: f64) -> (Vec<DVec3>, Vec<Vec<u32>>) {
         match wall {
@@ -201,6 +260,31 @@ impl WallDim for D3 {
     }
     fn half_space(point: DVec3, normal: DVec3) -> Result<Wall3, InputError> {
         Wall3::plane(point, normal)
+    }
+    fn jaw(
+        centre: DVec3,
+        facing: DVec3,
+        radius: f64,
+        half_angle: f64,
+        segments: usize,
+        (z0, z1): (f64, f64),
+    ) -> Result<Wall3, InputError> {
+        if z0.is_nan() || z1.is_nan() || z1 <= z0 {
+            return Err(InputError::InvalidShape {
+                what: "jaw",
+                detail: format!("its length along z runs from {z0} to {z1}"),
+            });
+        }
+        let ring = arc(centre.truncate(), facing.truncate(), radius, half_angle, segments)?;
+        let vertices: Vec<DVec3> = [z0, z1]
+            .iter()
+            .flat_map(|&z| ring.iter().map(move |p| p.extend(z)))
+            .collect();
+        let n = ring.len() as u32;
+        let triangles = (0..n - 1)
+            .flat_map(|k| [[k, k + 1, n + k], [k + 1, n + k + 1, n + k]])
+            .collect();
+        Wall3::mesh(vertices, triangles)
     }
     fn outline(wall: &Wall3, extent: f64) -> (Vec<DVec3>, Vec<Vec<u32>>) {
         match wall {

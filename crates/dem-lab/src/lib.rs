@@ -22,7 +22,7 @@ pub mod ucs;
 pub mod vessel;
 
 pub use biaxial::{Biaxial, BiaxialSpec, BiaxialState};
-pub use brazilian::{brazilian, BrazilianPoint, BrazilianResult};
+pub use brazilian::{brazilian, BrazilianPoint, BrazilianResult, Jaws};
 pub use calibrate::{calibrate, Calibration, CalibrationSpec, Targets, Tolerances, Trial};
 pub use confined::{confined, strength_envelope, ConfinedPoint, ConfinedResult, Confinement, StrengthEnvelope};
 pub use genesis::{BondedSample, GenesisReport, GenesisSpec, RockSimulation, RockStages, SampleShape};

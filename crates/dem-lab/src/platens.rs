@@ -84,17 +84,108 @@ impl Platens {
     /// Places platens of friction `loading.platen_friction` (wall material 1) on the grains'
     /// extremes along `axis` and starts them ([`Platens::start`]).
     pub fn install<D: WallDim>(sim: &mut RockSimulation<D>, axis: usize, loading: &Loading) -> Result<Self, LabError> {
-        loading.validate()?;
         let (lo, hi) = grain_extent(sim.world.particles());
+        let low = D::half_space(lo, D::unit(axis))?;
+        let high = D::half_space(hi, D::unit(axis) * -1.0)?;
+        Self::install_walls(sim, axis, loading, (low, high), hi.get(axis) - lo.get(axis))
+    }
+
+    /// As [`Platens::install`], with curved jaws ([`WallDim::jaw`]) of radius `radius_ratio`
+    /// times the disc's spanning `half_angle` either side of the loading axis, instead of flat
+    /// platens: for a disc (2D) or a cylinder along z (3D) loaded across a diameter along
+    /// `axis` (x or y). The ISRM method's jaws have 1.5 times the disc's radius.
+    pub fn install_jaws<D: WallDim>(
+        sim: &mut RockSimulation<D>,
+        axis: usize,
+        loading: &Loading,
+        radius_ratio: f64,
+        half_angle: f64,
+    ) -> Result<Self, LabError> {
+        if axis > 1 {
+            return Err(InputError::OutOfRange {
+                what: "jaw loading axis",
+                range: "x or y (0 or 1): the disc's plane",
+                value: axis as f64,
+            }
+            .into());
+        }
+        positive("jaw radius ratio", radius_ratio)?;
+        let (lo, hi) = grain_extent(sim.world.particles());
+        let across = 1 - axis;
+        let disc = 0.25 * ((hi.get(0) - lo.get(0)) + (hi.get(1) - lo.get(1)));
+        let radius = radius_ratio * disc;
+        // The z span reaches past the cylinder's ends.
+        let z = if D::DIM == 3 {
+            let margin = 0.1 * (hi.get(2) - lo.get(2)).max(disc);
+            (lo.get(2) - margin, hi.get(2) + margin)
+        } else {
+            (0.0, 0.0)
+        };
+        let middle = 0.5 * (lo.get(across) + hi.get(across));
+        // Each jaw first where its circle holds every grain (its centre on the axis at c, side
+        // s = -1 low, +1 high: the farthest of s x_a - sqrt((R_jaw - r)^2 - dx^2) over the
+        // grains, x_a along the axis, dx across, times s), which no grain overlaps (its pieces
+        // lie on or outside the circle); then moved towards the disc by its gap to the nearest
+        // grain until that gap closes: a move by the gap brings no grain closer than it, so
+        // none overlaps, and the jaw ends touching the grain under its arc that bounds it.
+        let p = sim.world.particles();
+        let toward = D::unit(axis);
+        let shape = |c: f64, side: f64| {
+            let mut at = lo;
+            at.set(across, middle);
+            at.set(axis, c);
+            D::jaw(at, toward * side, radius, half_angle, 64, z)
+        };
+        let place = |side: f64| -> Result<(f64, D::Wall), InputError> {
+            let reach = p.position().iter().zip(p.radius()).filter_map(|(x, &r)| {
+                let (dx, free) = (x.get(across) - middle, radius - r);
+                (dx.abs() < free).then(|| side * x.get(axis) - (free * free - dx * dx).sqrt())
+            });
+            let mut c = side * reach.fold(f64::NEG_INFINITY, f64::max);
+            if !c.is_finite() {
+                return Err(InputError::InvalidShape {
+                    what: "jaws",
+                    detail: format!("no grain fits a jaw of radius {radius} m"),
+                });
+            }
+            for _ in 0..100 {
+                let wall = shape(c, side)?;
+                let gap = (0..p.len())
+                    .filter_map(|i| {
+                        dem_contact::wall_distance::<D>(&wall, p.position()[i]).map(|w| w.0 - p.radius()[i])
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                if gap <= 1e-12 * radius {
+                    return Ok((c, wall));
+                }
+                c -= side * gap;
+            }
+            Ok((c, shape(c, side)?))
+        };
+        let ((c_low, low), (c_high, high)) = (place(-1.0)?, place(1.0)?);
+        let gap = (c_high + radius) - (c_low - radius);
+        Self::install_walls(sim, axis, loading, (low, high), gap)
+    }
+
+    /// Adds `walls` (low, then high) of wall material 1 with the loading's platen friction,
+    /// `gap` apart along `axis`, and starts them.
+    fn install_walls<D: WallDim>(
+        sim: &mut RockSimulation<D>,
+        axis: usize,
+        loading: &Loading,
+        (low, high): (D::Wall, D::Wall),
+        gap: f64,
+    ) -> Result<Self, LabError> {
+        loading.validate()?;
         let contacts = &mut sim.stages.0;
         let mut params = contacts.params().clone();
         let mut platen = *params.get(0, 0);
         platen.friction = loading.platen_friction;
         params.set(0, 1, platen)?;
         contacts.set_params(params)?;
-        let low = contacts.add_wall(D::half_space(lo, D::unit(axis))?, 1)?;
-        let high = contacts.add_wall(D::half_space(hi, D::unit(axis) * -1.0)?, 1)?;
-        let mut platens = Self::on_walls((low, high), axis, hi.get(axis) - lo.get(axis));
+        let low = contacts.add_wall(low, 1)?;
+        let high = contacts.add_wall(high, 1)?;
+        let mut platens = Self::on_walls((low, high), axis, gap);
         platens.start(sim, loading)?;
         Ok(platens)
     }

@@ -416,12 +416,12 @@ fn bonds_at_every_contact_with_seeded_strengths() {
 }
 
 /// A bonded lattice of 6400 discs (two shards), shaken by seeded random velocities hard
-/// enough to break bonds, stepped on one and on two threads, and with its bonds one by one
-/// instead of in vector lanes: the same bits (positions, forces, the break record).
+/// enough to break bonds, stepped on one and on two threads: the same bits (positions, forces,
+/// the break record).
 #[test]
-fn bonds_give_the_same_bits_on_any_thread_count_and_in_lanes() {
+fn bonds_give_the_same_bits_on_any_thread_count() {
     use rand::{RngExt, SeedableRng};
-    let run = |threads: usize, lanes: bool| {
+    let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut world = World::new(WorldConfig::<D2>::default()).unwrap();
@@ -435,7 +435,7 @@ fn bonds_give_the_same_bits_on_any_thread_count_and_in_lanes() {
                 })
                 .collect();
             world.add_particles(discs).unwrap();
-            let mut bonds = BondStage::new(ParallelBond).with_lanes(lanes);
+            let mut bonds = BondStage::new(ParallelBond);
             bonds.bond_all(world.particles(), |_, _| params()).unwrap();
             let contacts = ContactStage::new(LinearLaw, PairTable::uniform(LinearParams::new(1e8, 1e8, 0.5).unwrap()));
             let mut sim = Simulation::new(world, (contacts, bonds));
@@ -448,14 +448,13 @@ fn bonds_give_the_same_bits_on_any_thread_count_and_in_lanes() {
             )
         })
     };
-    let (one, two, single) = (run(1, true), run(2, true), run(1, false));
+    let (one, two) = (run(1), run(2));
     assert!(
         !one.2.is_empty() && one.2.len() < 2 * 80 * 79,
         "some bonds broke: {}",
         one.2.len()
     );
     assert!(one == two, "1 and 2 threads differ");
-    assert!(one == single, "lanes and one by one differ");
 }
 
 /// A shaken bonded lattice renumbered in reverse order (every bond's two particles exchange

@@ -6,8 +6,7 @@
 //! ([`BondOutput`]); the energy it stores is asked apart ([`BondLaw::strain_energy`]). [`crate::ParallelBond`] is one law; a law written outside
 //! this crate plugs into [`crate::BondStage`] unchanged.
 
-use dem_core::lanes::{F64s, Lanes, Mask, Simd, LANES};
-use dem_core::{AngularLanes, Dim, InputError, VectorLanes};
+use dem_core::{Dim, InputError};
 use std::fmt::Debug;
 
 /// The kinematics of one bond at time t. Body 1 is the bond's first particle, body 2 its
@@ -28,84 +27,6 @@ pub struct BondInput<D: Dim> {
     pub radii: (f64, f64),
     /// Time step (s).
     pub dt: f64,
-}
-
-/// [`BondInput`] for [`LANES`] bonds, one per lane.
-#[derive(Copy, Clone, Debug)]
-pub struct BondLanes<D: Dim, T: Simd> {
-    /// Unit normals.
-    pub normal: VectorLanes<D, T>,
-    /// Gaps (m).
-    pub gap: F64s<T>,
-    /// Relative velocities at the bond points (m/s).
-    pub relative_velocity: VectorLanes<D, T>,
-    /// Relative spins (rad/s).
-    pub relative_spin: AngularLanes<D, T>,
-    /// The radii of the two bodies (m).
-    pub radii: (F64s<T>, F64s<T>),
-    /// Time step (s).
-    pub dt: f64,
-    /// The lanes' instruction set.
-    pub simd: T,
-}
-
-impl<D: Dim, T: Simd> BondLanes<D, T> {
-    /// One input per lane.
-    #[inline(always)]
-    pub fn inputs(&self) -> [BondInput<D>; LANES] {
-        let (n, v, w) = (
-            self.normal.to_lanes(),
-            self.relative_velocity.to_lanes(),
-            self.relative_spin.to_lanes(),
-        );
-        let (gap, r1, r2) = (self.gap.to_array(), self.radii.0.to_array(), self.radii.1.to_array());
-        std::array::from_fn(|l| BondInput {
-            normal: n[l],
-            gap: gap[l],
-            relative_velocity: v[l],
-            relative_spin: w[l],
-            radii: (r1[l], r2[l]),
-            dt: self.dt,
-        })
-    }
-}
-
-/// [`BondOutput`] for [`LANES`] bonds.
-#[derive(Copy, Clone, Debug)]
-pub struct BondOutputLanes<D: Dim, T: Simd> {
-    /// Forces on body 2 (N).
-    pub force: VectorLanes<D, T>,
-    /// Couples on body 2 besides the moments of the forces (N m).
-    pub moment: AngularLanes<D, T>,
-    /// The bonds that broke in tension this step.
-    pub tension: Mask<T>,
-    /// The bonds that broke in shear this step (none of them in tension).
-    pub shear: Mask<T>,
-}
-
-impl<D: Dim, T: Simd> BondOutputLanes<D, T> {
-    /// Lanes gathered from one output per bond.
-    #[inline(always)]
-    pub fn from_outputs(t: T, out: &[BondOutput<D>; LANES]) -> Self {
-        Self {
-            force: Lanes::from_lanes(t, &std::array::from_fn(|l| out[l].force)),
-            moment: Lanes::from_lanes(t, &std::array::from_fn(|l| out[l].moment)),
-            tension: t.mask(|l| out[l].broken == Some(BreakMode::Tension)),
-            shear: t.mask(|l| out[l].broken == Some(BreakMode::Shear)),
-        }
-    }
-
-    /// How bond `l` broke, if it did.
-    #[inline(always)]
-    pub fn broken(&self, l: usize) -> Option<BreakMode> {
-        if self.tension.test(l) {
-            Some(BreakMode::Tension)
-        } else if self.shear.test(l) {
-            Some(BreakMode::Shear)
-        } else {
-            None
-        }
-    }
 }
 
 /// How a bond broke.
@@ -167,21 +88,6 @@ pub trait BondLaw<D: Dim>: Send + Sync {
 
     /// Updates `state` by one step and returns the bond's force and couple, or that it broke.
     fn force(&self, params: &Self::Params, input: &BondInput<D>, state: &mut Self::State) -> BondOutput<D>;
-
-    /// [`BondLaw::force`] for [`LANES`] bonds at once: `params[l]`, lane `l` of `input` and
-    /// `state[l]` are bond `l`'s. A law that overrides this must give every lane the bits
-    /// `force` gives it; the default calls `force` lane by lane.
-    #[inline(always)]
-    fn force_lanes<T: Simd>(
-        &self,
-        params: &[&Self::Params; LANES],
-        input: &BondLanes<D, T>,
-        state: &mut [Self::State; LANES],
-    ) -> BondOutputLanes<D, T> {
-        let inputs = input.inputs();
-        let out = std::array::from_fn(|l| self.force(params[l], &inputs[l], &mut state[l]));
-        BondOutputLanes::from_outputs(input.simd, &out)
-    }
 
     /// The bond's stiffness now, for the time-step estimate.
     fn stiffness(&self, params: &Self::Params, state: &Self::State) -> BondStiffness;

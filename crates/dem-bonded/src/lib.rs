@@ -18,7 +18,7 @@ mod spread;
 mod stage;
 
 pub use geometry::Patch;
-pub use law::{BondInput, BondLanes, BondLaw, BondOutput, BondOutputLanes, BondStiffness, BreakMode};
+pub use law::{BondInput, BondLaw, BondOutput, BondStiffness, BreakMode};
 pub use parallel::{ParallelBond, ParallelBondParams, ParallelBondState, PatchSprings, ShearStrength, StrengthSpread};
 pub use spread::Spread;
 pub use stage::{BondBreak, BondStage};

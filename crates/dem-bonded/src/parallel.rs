@@ -2,10 +2,9 @@
 //! between two grains, beside their contact, that carries force and moment and breaks.
 
 use crate::geometry::Patch;
-use crate::law::{BondInput, BondLanes, BondLaw, BondOutput, BondOutputLanes, BondStiffness, BreakMode};
+use crate::law::{BondInput, BondLaw, BondOutput, BondStiffness, BreakMode};
 use crate::spread::Spread;
-use dem_core::lanes::{dot_components, turned_into_plane, F64s, Lanes, Mask, Simd, LANES};
-use dem_core::{finite, positive, AngularLanes, Dim, InputError, Vector, VectorLanes};
+use dem_core::{finite, positive, Dim, InputError, Vector};
 use rand::Rng;
 
 /// The shear strength of the cement.
@@ -338,16 +337,6 @@ impl<D: Dim> BondLaw<D> for ParallelBond {
         }
     }
 
-    #[inline(always)]
-    fn force_lanes<T: Simd>(
-        &self,
-        _: &[&ParallelBondParams; LANES],
-        input: &BondLanes<D, T>,
-        state: &mut [Self::State; LANES],
-    ) -> BondOutputLanes<D, T> {
-        Self::force_in_lanes(input, state)
-    }
-
     fn stiffness(&self, _: &ParallelBondParams, s: &Self::State) -> BondStiffness {
         let k = s.springs;
         BondStiffness {
@@ -397,203 +386,8 @@ fn along<D: Dim>(m: f64, n: D::Vector) -> D::Angular {
 #[inline]
 fn angular_along<D: Dim>(w: D::Angular, n: D::Vector) -> f64 {
     if D::DIM == 3 {
-        w.get(0) * n.get(0) + w.get(1) * n.get(1) + w.get(2) * n.get(2)
+        (0..3).map(|k| w.get(k) * n.get(k)).sum()
     } else {
         0.0
-    }
-}
-
-/// [`reaches`] in every lane.
-#[inline(always)]
-fn reaches_lanes<T: Simd>(t: T, load_squared: F64s<T>, extra: F64s<T>, limit: F64s<T>) -> Mask<T> {
-    let left = limit - extra;
-    left.le(t.splat(0.0)) | load_squared.ge(left * left)
-}
-
-impl ParallelBond {
-    /// [`BondLaw::force`] of the parallel bond in every lane (see [`BondLaw::force_lanes`]).
-    #[inline(always)]
-    fn force_in_lanes<D: Dim, T: Simd>(
-        c: &BondLanes<D, T>,
-        s: &mut [ParallelBondState<D::Vector, D::Angular>; LANES],
-    ) -> BondOutputLanes<D, T> {
-        let t = c.simd;
-        let column = |f: fn(&PatchSprings) -> f64| t.from_fn(|l| f(&s[l].springs));
-        let (k_normal, k_shear, k_bending, k_twist) = (
-            column(|k| k.normal),
-            column(|k| k.shear),
-            column(|k| k.bending),
-            column(|k| k.twist),
-        );
-        let (tensile, cohesion, friction) = (column(|k| k.tensile), column(|k| k.cohesion), column(|k| k.friction));
-        let (bending_lever, twist_lever) = (column(|k| k.bending_lever), column(|k| k.twist_lever));
-        let mut normal_force = t.from_fn(|l| s[l].normal_force);
-        let mut twist = t.from_fn(|l| s[l].twist);
-        let shear: VectorLanes<D, T> = Lanes::from_lanes(t, &std::array::from_fn(|l| s[l].shear_force));
-        let bending: AngularLanes<D, T> = Lanes::from_lanes(t, &std::array::from_fn(|l| s[l].bending));
-        let n = c.normal;
-        let dt = t.splat(c.dt);
-        let vn = c.relative_velocity.dot(n);
-        let vs = c.relative_velocity - n * vn;
-        let shear = turned_into_plane(t, shear, &n);
-        let bending = if D::DIM == 3 {
-            turned_into_plane(t, bending, &n)
-        } else {
-            bending
-        };
-        normal_force = normal_force - k_normal * vn * dt;
-        let shear = shear - vs * (k_shear * dt);
-        let w_bend = D::cross_lanes(n, D::spin_velocity_lanes(c.relative_spin, n));
-        let bending = bending - w_bend * (k_bending * dt);
-        let mut moment = bending;
-        if D::DIM == 3 {
-            twist = twist - k_twist * dot_components(&c.relative_spin, &n) * dt;
-            for k in 0..3 {
-                moment.set_component(k, bending.component(k) + twist * n.component(k));
-            }
-        } else {
-            moment = bending + AngularLanes::<D, T>::splat(t, D::Angular::ZERO);
-        }
-        let zero = t.splat(0.0);
-        let tension = reaches_lanes(
-            t,
-            bending.norm_squared() * bending_lever * bending_lever,
-            -normal_force,
-            tensile,
-        );
-        let shear_limit = (cohesion + normal_force * friction).max(zero);
-        let sheared = reaches_lanes(t, shear.norm_squared(), twist.max(-twist) * twist_lever, shear_limit);
-        let (f_n, f_s, m_s, m_n) = (
-            normal_force.to_array(),
-            shear.to_lanes(),
-            bending.to_lanes(),
-            twist.to_array(),
-        );
-        for (l, state) in s.iter_mut().enumerate() {
-            state.normal_force = f_n[l];
-            state.shear_force = f_s[l];
-            state.bending = m_s[l];
-            state.twist = m_n[l];
-        }
-        BondOutputLanes {
-            force: n * normal_force + shear,
-            moment,
-            tension,
-            shear: sheared & !tension,
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use dem_core::{D2, D3};
-    use rand::{RngExt, SeedableRng};
-
-    /// Random bonds and steps: in-plane and turned shear forces and moments, spins, big
-    /// and small turns of the normal, loads near the strengths (some break, in both modes),
-    /// under both shear strengths: every lane of `force_lanes` has the bits of `force`.
-    fn lanes_match_scalar<D: Dim>() {
-        let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
-        let mut vector = |scale: f64| -> D::Vector {
-            let mut v = D::Vector::ZERO;
-            for k in 0..D::DIM {
-                v.set(k, rng.random_range(-1.0..1.0) * scale);
-            }
-            v
-        };
-        let base = ParallelBondParams::new(1.0, (1e13, 4e12), (1e8, 1e8)).unwrap();
-        let mc = base.with_mohr_coulomb(8e7, 0.5).unwrap();
-        let mut rng2 = rand_pcg::Pcg64::seed_from_u64(6);
-        let mut outcomes = [0usize; 3];
-        let tested = dem_core::for_each_simd!(|t| {
-            for round in 0..200 {
-                let p = if round % 2 == 0 { base } else { mc };
-                let law = ParallelBond;
-                let inputs: [BondInput<D>; LANES] = std::array::from_fn(|l| {
-                    let mut n = vector(1.0);
-                    n = n * (1.0 / n.norm());
-                    let mut spin = D::Angular::ZERO;
-                    for k in 0..D::ANGULAR_DOF {
-                        spin.set(k, rng2.random_range(-1.0..1.0) * 1e3);
-                    }
-                    BondInput {
-                        normal: n,
-                        gap: 0.0,
-                        relative_velocity: vector(if l % 3 == 0 { 10.0 } else { 0.1 }),
-                        relative_spin: spin,
-                        radii: (1e-3, 1e-3),
-                        dt: 1e-6,
-                    }
-                });
-                let mut states: [ParallelBondState<D::Vector, D::Angular>; LANES] = std::array::from_fn(|l| {
-                    let mut s = <ParallelBond as BondLaw<D>>::new_state(&law, &p, (1e-3, 1e-3));
-                    s.normal_force = rng2.random_range(-300.0..300.0);
-                    // In the plane of the normal or off it (a turned plane), some zero.
-                    s.shear_force = if l == 7 { D::Vector::ZERO } else { vector(200.0) };
-                    let mut m = D::Angular::ZERO;
-                    for k in 0..D::ANGULAR_DOF {
-                        m.set(k, rng2.random_range(-0.1..0.1));
-                    }
-                    s.bending = m;
-                    s.twist = if D::DIM == 3 { rng2.random_range(-0.1..0.1) } else { 0.0 };
-                    s
-                });
-                let mut scalar_states = states;
-                let scalar: [BondOutput<D>; LANES] =
-                    std::array::from_fn(|l| law.force(&p, &inputs[l], &mut scalar_states[l]));
-                let lanes_in = BondLanes::<D, _> {
-                    normal: Lanes::from_lanes(t, &std::array::from_fn(|l| inputs[l].normal)),
-                    gap: t.splat(0.0),
-                    relative_velocity: Lanes::from_lanes(t, &std::array::from_fn(|l| inputs[l].relative_velocity)),
-                    relative_spin: Lanes::from_lanes(t, &std::array::from_fn(|l| inputs[l].relative_spin)),
-                    radii: (t.splat(1e-3), t.splat(1e-3)),
-                    dt: 1e-6,
-                    simd: t,
-                };
-                let out = law.force_lanes(&[&p; LANES], &lanes_in, &mut states);
-                let (force, moment) = (out.force.to_lanes(), out.moment.to_lanes());
-                for l in 0..LANES {
-                    let bits = |v: D::Vector| (0..D::DIM).map(|k| v.get(k).to_bits()).collect::<Vec<_>>();
-                    assert_eq!(
-                        bits(force[l]),
-                        bits(scalar[l].force),
-                        "{} force, round {round} lane {l}",
-                        D::NAME
-                    );
-                    let mbits = |v: D::Angular| (0..D::ANGULAR_DOF).map(|k| v.get(k).to_bits()).collect::<Vec<_>>();
-                    assert_eq!(
-                        mbits(moment[l]),
-                        mbits(scalar[l].moment),
-                        "{} moment, round {round}",
-                        D::NAME
-                    );
-                    assert_eq!(
-                        out.broken(l),
-                        scalar[l].broken,
-                        "{} mode, round {round} lane {l}",
-                        D::NAME
-                    );
-                    outcomes[match scalar[l].broken {
-                        None => 0,
-                        Some(BreakMode::Tension) => 1,
-                        Some(BreakMode::Shear) => 2,
-                    }] += 1;
-                    assert_eq!(format!("{:?}", states[l]), format!("{:?}", scalar_states[l]));
-                }
-            }
-        });
-        // The draws reach every outcome: intact, broken in tension, broken in shear.
-        assert!(tested == 0 || outcomes.iter().all(|&n| n > 0), "{outcomes:?}");
-    }
-
-    #[test]
-    fn lanes_give_the_scalar_bits_2d() {
-        lanes_match_scalar::<D2>();
-    }
-
-    #[test]
-    fn lanes_give_the_scalar_bits_3d() {
-        lanes_match_scalar::<D3>();
     }
 }

@@ -9,12 +9,11 @@
 //! feature, with the same bits on any number of threads; breaks are then recorded in table
 //! order.
 
-use crate::law::{BondInput, BondLanes, BondLaw, BreakMode};
-use dem_core::lanes::{F64s, Isa, Lanes, Simd, LANES};
+use crate::law::{BondInput, BondLaw, BreakMode};
 use dem_core::shards::Shards;
 use dem_core::{
-    AngularLanes, Dim, EnergyKind, EnergyTerm, ForceBuffers, ForceStage, InputError, Interaction, Particles,
-    Renumbering, StageContext, StageEnergy, StepError, StiffnessSums, Vector, VectorLanes,
+    Dim, EnergyKind, EnergyTerm, ForceBuffers, ForceStage, InputError, Interaction, Particles, Renumbering,
+    StageContext, StageEnergy, StepError, StiffnessSums, Vector,
 };
 
 /// One break: the model's acoustic emission.
@@ -56,9 +55,6 @@ pub struct BondStage<D: Dim, L: BondLaw<D>> {
     law: L,
     /// A bond may join particles at most this far apart, surface to surface (m).
     gap_tolerance: f64,
-    /// Groups of [`LANES`] bonds in vector lanes where the CPU has them (the same bits).
-    #[cfg_attr(feature = "serde", serde(skip, default = "lanes_by_default"))]
-    lanes: bool,
     /// The particles of each bond by index, first < second, sorted and unique.
     pairs: Vec<(u32, u32)>,
     params: Vec<L::Params>,
@@ -80,11 +76,6 @@ pub struct BondStage<D: Dim, L: BondLaw<D>> {
     records: Vec<Load<D>>,
     #[cfg_attr(feature = "serde", serde(skip))]
     loads: Vec<Load<D>>,
-}
-
-#[cfg(feature = "serde")]
-fn lanes_by_default() -> bool {
-    true
 }
 
 /// One bond's state with what its last evaluation gave.
@@ -123,7 +114,6 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         Self {
             law,
             gap_tolerance: 0.0,
-            lanes: true,
             pairs: Vec::new(),
             params: Vec::new(),
             slots: Vec::new(),
@@ -142,13 +132,6 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         dem_core::non_negative("bond gap tolerance", gap)?;
         self.gap_tolerance = gap;
         Ok(self)
-    }
-
-    /// With groups of [`LANES`] bonds evaluated in vector lanes where the CPU has them (the
-    /// default), or every bond one by one: the results have the same bits either way.
-    pub fn with_lanes(mut self, lanes: bool) -> Self {
-        self.lanes = lanes;
-        self
     }
 
     /// The law.
@@ -349,16 +332,18 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
         }
         self.loads.clear();
         self.loads.resize(p.len(), Load::default());
-        let simd = if self.lanes { Isa::detect() } else { None };
-        let (law, params, pairs) = (&self.law, &self.params[..], &self.pairs[..]);
-        let eval = |at: usize, slots: &mut [Slot<L::State, D::Vector>], terms: &mut [[Load<D>; 2]]| {
-            Self::evaluate_batch(simd, law, (params, pairs), ctx, at, slots, terms)
+        let (law, params, pairs) = (&self.law, &self.params, &self.pairs);
+        let bond = |k: usize| (pairs[k].0 as usize, pairs[k].1 as usize);
+        let frame = |k: usize| Self::frame(p, bond(k));
+        let eval = |k: usize, slot: &mut Slot<L::State, D::Vector>, frame| {
+            Self::evaluate(law, &params[k], ctx, bond(k), frame, slot)
         };
         let bodies = |k: usize| [pairs[k].0, pairs[k].1];
         dem_core::shards::scatter_batched(
             &self.shards,
             bodies,
             &mut self.slots,
+            frame,
             eval,
             &mut self.records,
             &mut self.loads,
@@ -520,159 +505,6 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         self.params.truncate(k);
         self.slots.truncate(k);
         self.revision += 1;
-    }
-
-    /// The bonds `at..at + slots.len()` (at most a scatter batch): whole groups of
-    /// [`LANES`] in vector lanes when `simd` is given, the rest one by one, their frames (a
-    /// root and a division each) all computed before their laws so that they overlap.
-    #[inline(always)]
-    fn evaluate_batch(
-        simd: Option<Isa>,
-        law: &L,
-        (params, pairs): (&[L::Params], &[(u32, u32)]),
-        ctx: &StageContext<'_, D>,
-        at: usize,
-        slots: &mut [Slot<L::State, D::Vector>],
-        terms: &mut [[Load<D>; 2]],
-    ) {
-        let whole = if simd.is_some() { slots.len() / LANES * LANES } else { 0 };
-        let columns = (params, pairs);
-        match simd {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: the token exists only when the CPU has AVX-512F and VL.
-            Some(Isa::Avx512(t)) => unsafe {
-                Self::lanes_avx512(t, law, columns, ctx, at, &mut slots[..whole], &mut terms[..whole])
-            },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: the token exists only when the CPU has AVX2.
-            Some(Isa::Avx2(t)) => unsafe {
-                Self::lanes_avx2(t, law, columns, ctx, at, &mut slots[..whole], &mut terms[..whole])
-            },
-            _ => {}
-        }
-        let bond = |k: usize| (pairs[k].0 as usize, pairs[k].1 as usize);
-        let mut frames = [Frame::<D>::default(); dem_core::shards::BATCH];
-        for (m, frame) in frames.iter_mut().enumerate().take(slots.len()).skip(whole) {
-            *frame = Self::frame(ctx.particles, bond(at + m));
-        }
-        for m in whole..slots.len() {
-            let k = at + m;
-            terms[m] = Self::evaluate(law, &params[k], ctx, bond(k), frames[m], &mut slots[m]);
-        }
-    }
-
-    /// [`Self::lanes`] compiled for AVX-512.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,avx512vl")]
-    fn lanes_avx512(
-        t: dem_core::lanes::Avx512,
-        law: &L,
-        columns: (&[L::Params], &[(u32, u32)]),
-        ctx: &StageContext<'_, D>,
-        at: usize,
-        slots: &mut [Slot<L::State, D::Vector>],
-        terms: &mut [[Load<D>; 2]],
-    ) {
-        Self::lanes(t, law, columns, ctx, at, slots, terms)
-    }
-
-    /// [`Self::lanes`] compiled for AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn lanes_avx2(
-        t: dem_core::lanes::Avx2,
-        law: &L,
-        columns: (&[L::Params], &[(u32, u32)]),
-        ctx: &StageContext<'_, D>,
-        at: usize,
-        slots: &mut [Slot<L::State, D::Vector>],
-        terms: &mut [[Load<D>; 2]],
-    ) {
-        Self::lanes(t, law, columns, ctx, at, slots, terms)
-    }
-
-    /// The bonds `at..at + slots.len()` ([`LANES`] at a time, `slots.len()` a multiple of it)
-    /// in vector lanes: what [`Self::frame`] and [`Self::evaluate`] compute for one bond, with
-    /// the same arithmetic in every lane, and the law's [`BondLaw::force_lanes`].
-    #[inline(always)]
-    fn lanes<T: Simd>(
-        t: T,
-        law: &L,
-        (params, pairs): (&[L::Params], &[(u32, u32)]),
-        ctx: &StageContext<'_, D>,
-        at: usize,
-        slots: &mut [Slot<L::State, D::Vector>],
-        terms: &mut [[Load<D>; 2]],
-    ) {
-        let p = ctx.particles;
-        let (x, r, v) = (p.position(), p.radius(), p.velocity());
-        let (zero, half) = (t.splat(0.0), t.splat(0.5));
-        for (b, (chunk, out)) in slots
-            .chunks_exact_mut(LANES)
-            .zip(terms.chunks_exact_mut(LANES))
-            .enumerate()
-        {
-            let first = at + b * LANES;
-            let batch: &[(u32, u32); LANES] = pairs[first..first + LANES].try_into().expect("LANES bonds");
-            let idx = t.pair_indices(batch, x.len());
-            let (i, j) = (idx.first, idx.second);
-            let d = VectorLanes::<D, T>::gather(x, j) - VectorLanes::<D, T>::gather(x, i);
-            let d = p.periodic().minimum_image_lanes(t, d);
-            let dist = d.norm_squared().sqrt();
-            let unit = VectorLanes::<D, T>::splat(t, D::unit(0));
-            let normal = dist.gt(zero).select(d * (t.splat(1.0) / dist), unit);
-            let (ri, rj) = (F64s::gather(r, i), F64s::gather(r, j));
-            let gap = dist - ri - rj;
-            let (li, lj) = (ri + half * gap, rj + half * gap);
-            let mut rel = VectorLanes::<D, T>::gather(v, j) - VectorLanes::<D, T>::gather(v, i);
-            let mut spin = AngularLanes::<D, T>::splat(t, D::Angular::ZERO);
-            if ctx.rotation {
-                let w = p.angular_velocity();
-                let (wi, wj) = (AngularLanes::<D, T>::gather(w, i), AngularLanes::<D, T>::gather(w, j));
-                rel = rel - D::spin_velocity_lanes(wi * li + wj * lj, normal);
-                spin = wj - wi;
-            }
-            let input = BondLanes {
-                normal,
-                gap,
-                relative_velocity: rel,
-                relative_spin: spin,
-                radii: (ri, rj),
-                dt: ctx.dt,
-                simd: t,
-            };
-            let mut states: [L::State; LANES] = std::array::from_fn(|l| chunk[l].state);
-            let before = states;
-            let prm: [&L::Params; LANES] = std::array::from_fn(|l| &params[first + l]);
-            let res = law.force_lanes(&prm, &input, &mut states);
-            // arm_i = l_i n, arm_j = -l_j n: arm x F from the one product n x F.
-            let nf = D::cross_lanes(normal, res.force);
-            let (on_i, on_j) = ((nf * -li - res.moment).to_lanes(), (nf * -lj + res.moment).to_lanes());
-            let force = res.force.to_lanes();
-            let (li, lj) = (li.to_array(), lj.to_array());
-            for (l, (slot, out)) in chunk.iter_mut().zip(out).enumerate() {
-                slot.state = states[l];
-                if let Some(mode) = res.broken(l) {
-                    let held = 0.5 * (law.strain_energy(prm[l], &before[l]) + law.strain_energy(prm[l], &slot.state));
-                    slot.broken = Some((mode, held));
-                    slot.force = D::Vector::ZERO;
-                    *out = [Load::default(); 2];
-                } else {
-                    slot.force = force[l];
-                    slot.arms = (li[l], lj[l]);
-                    *out = [
-                        Load {
-                            force: -force[l],
-                            moment: on_i[l],
-                        },
-                        Load {
-                            force: force[l],
-                            moment: on_j[l],
-                        },
-                    ];
-                }
-            }
-        }
     }
 
     /// One bond's step: its kinematics at the state of `ctx`, the law, and the terms it puts

@@ -635,41 +635,6 @@ pub trait Lanes<T: Simd>:
     }
 }
 
-/// The sum over components of `a_k b_k` in component order, as [`Vector::dot`] sums, in every
-/// lane, of lanes of two quantities with as many components (a couple and a normal, say).
-#[inline(always)]
-pub fn dot_components<T: Simd, A: Lanes<T>, B: Lanes<T>>(a: &A, b: &B) -> F64s<T> {
-    let mut sum = a.component(0) * b.component(0);
-    for k in 1..A::Scalar::N {
-        sum = sum + a.component(k) * b.component(k);
-    }
-    sum
-}
-
-/// [`Vector::turned_into_plane`] in every lane, with the same arithmetic: both sides of each
-/// branch computed and the one the scalar takes kept; the square root and division of the
-/// exact rescale only when some lane needs them (its normal turned by more than 1e-4 rad).
-#[inline(always)]
-pub fn turned_into_plane<T: Simd, A: Lanes<T>, B: Lanes<T>>(t: T, v: A, normal: &B) -> A {
-    let zero = t.splat(0.0);
-    let old = v.norm_squared();
-    let off_plane = dot_components(&v, normal);
-    let mut projected = v;
-    for k in 0..A::Scalar::N {
-        projected.set_component(k, v.component(k) - normal.component(k) * off_plane);
-    }
-    let (p2, s2) = (projected.norm_squared(), off_plane * off_plane);
-    let series = projected * (t.splat(1.0) + t.splat(0.5) * (s2 / p2));
-    let small_turn = s2.lt(t.splat(1e-8) * p2);
-    let turned = if (!small_turn).any() {
-        small_turn.select(series, projected * (old / p2).sqrt())
-    } else {
-        series
-    };
-    let turned = p2.le(zero).select(A::splat(t, A::Scalar::ZERO), turned);
-    old.gt(zero).select(turned, v)
-}
-
 impl<T: Simd> Lanes<T> for F64s<T> {
     type Scalar = f64;
     #[inline(always)]

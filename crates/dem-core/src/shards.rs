@@ -179,36 +179,32 @@ pub fn scatter<const K: usize, S, T, B, E>(
     B: Fn(usize) -> [u32; K] + Sync,
     E: Fn(usize, &mut S) -> [T; K] + Sync,
 {
-    let batch = |at: usize, states: &mut [S], terms: &mut [[T; K]]| {
-        for (m, (state, term)) in states.iter_mut().zip(terms).enumerate() {
-            *term = eval(at + m, state);
-        }
-    };
-    scatter_batched(shards, bodies, states, batch, records, out);
+    scatter_batched(shards, bodies, states, |_| (), |k, s, ()| eval(k, s), records, out);
 }
 
 /// Interactions evaluated per batch by [`scatter_batched`].
 pub const BATCH: usize = 32;
 
-/// [`scatter`] with the interactions evaluated a batch at a time: `eval(at, states, terms)`
-/// sets `terms[m]` to the terms of interaction `at + m` on its bodies, for the (at most
-/// [`BATCH`]) consecutive interactions whose states are `states`. A batch lets the
-/// evaluation overlap the long-latency arithmetic of consecutive interactions (the square
-/// root and division of their normals), or run them in vector lanes; the terms are then
-/// added one interaction at a time, as [`scatter`] adds them, with the same bits on any
-/// number of threads.
-pub fn scatter_batched<const K: usize, S, T, B, E>(
+/// [`scatter`] with each interaction's evaluation in two parts: `geometry(k)`, which reads
+/// the bodies only, is computed for a batch of [`BATCH`] consecutive interactions first, then
+/// `eval(k, &mut states[k], geometry)` for each. The geometry's long-latency arithmetic (the
+/// square root and division of a normal) then overlaps from one interaction to the next
+/// instead of holding each evaluation up; the results are those of one call per interaction.
+pub fn scatter_batched<const K: usize, S, T, G, B, F, E>(
     shards: &Shards,
     bodies: B,
     states: &mut [S],
+    geometry: F,
     eval: E,
     records: &mut Vec<T>,
     out: &mut [T],
 ) where
     S: Send,
     T: Copy + Default + AddAssign + Send + Sync,
+    G: Copy + Default,
     B: Fn(usize) -> [u32; K] + Sync,
-    E: Fn(usize, &mut [S], &mut [[T; K]]) + Sync,
+    F: Fn(usize) -> G + Sync,
+    E: Fn(usize, &mut S, G) -> [T; K] + Sync,
 {
     let count = shards.count();
     let size = shards.size;
@@ -232,13 +228,16 @@ pub fn scatter_batched<const K: usize, S, T, B, E>(
         let Some((b, s, r, o)) = part else { return };
         let (first, start) = (*b * size, shards.item_start[*b]);
         let mut crossing = 0;
-        let mut terms = [[T::default(); K]; BATCH];
+        let mut batch = [G::default(); BATCH];
         for (c, chunk) in s.chunks_mut(BATCH).enumerate() {
             let at = start + c * BATCH;
-            let terms = &mut terms[..chunk.len()];
-            eval(at, chunk, terms);
-            for (m, item_terms) in terms.iter().enumerate() {
-                for (x, &term) in bodies(at + m).into_iter().zip(item_terms) {
+            for (m, g) in batch.iter_mut().take(chunk.len()).enumerate() {
+                *g = geometry(at + m);
+            }
+            for ((m, state), &g) in chunk.iter_mut().enumerate().zip(&batch) {
+                let item = at + m;
+                let terms = eval(item, state, g);
+                for (x, term) in bodies(item).into_iter().zip(terms) {
                     match o.get_mut(x as usize - first) {
                         Some(sum) => *sum += term,
                         None => {

@@ -29,19 +29,6 @@ use std::time::Instant;
 
 const CONFINEMENTS: [f64; 4] = [0.0, 5e6, 10e6, 20e6];
 
-/// The largest departure of the lateral stress from the confinement up to the peak, relative
-/// to the confinement (0 unconfined).
-fn servo_error(r: &ConfinedResult) -> f64 {
-    if r.confinement == 0.0 {
-        return 0.0;
-    }
-    let peak_at = r.curve.iter().position(|c| c.axial_stress == r.peak).unwrap_or(0);
-    r.curve[..=peak_at]
-        .iter()
-        .map(|c| (c.lateral_stress - r.confinement).abs() / r.confinement)
-        .fold(0.0, f64::max)
-}
-
 fn write_outputs(dir: &Path, name: &str, env: &StrengthEnvelope) {
     let mut curves = Vec::new();
     for t in &env.tests {
@@ -106,7 +93,7 @@ fn study<D: WallDim>(name: &str, sample: &BondedSample<D>, loading: &Loading, ou
             t.young / 1e9,
             t.poisson,
             t.steps,
-            servo_error(t)
+            t.servo_error()
         );
     }
     println!(
@@ -121,7 +108,7 @@ fn study<D: WallDim>(name: &str, sample: &BondedSample<D>, loading: &Loading, ou
         write_outputs(dir, name, &env);
     }
     let unconfined = (env.tests[0].peak - ucs.peak).abs() / ucs.peak;
-    let servo = env.tests.iter().map(servo_error).fold(0.0, f64::max);
+    let servo = env.tests.iter().map(ConfinedResult::servo_error).fold(0.0, f64::max);
     let rising = env.tests.windows(2).all(|w| w[1].peak > w[0].peak);
     println!("  unconfined against UCS: {unconfined:.2e}; worst servo error {servo:.2e}; peaks rise: {rising}");
     if rising {

@@ -8,7 +8,7 @@
 use dem::lab::packing::UniformRadii;
 use dem::lab::{
     brazilian, calibrate, confined, strength_envelope, uniaxial, BondedMaterial, BondedSample, CalibrationSpec,
-    ConfinedResult, Confinement, GenesisSpec, Jaws, LabError, Loading, SampleShape, Targets, Tolerances,
+    Confinement, GenesisSpec, Jaws, LabError, Loading, SampleShape, Targets, Tolerances,
 };
 use dem::prelude::*;
 
@@ -222,16 +222,6 @@ fn a_brazilian_disc_splits_in_tension() {
     assert!(brazilian(&mut box_sample, &Loading::default(), Jaws::isrm()).is_err());
 }
 
-/// The largest departure of the lateral stress from the confinement up to the peak, relative
-/// to the confinement.
-fn servo_error(r: &ConfinedResult) -> f64 {
-    let peak_at = r.curve.iter().position(|c| c.axial_stress == r.peak).unwrap();
-    r.curve[..=peak_at]
-        .iter()
-        .map(|c| (c.lateral_stress - r.confinement).abs() / r.confinement)
-        .fold(0.0, f64::max)
-}
-
 /// Biaxial tests of a 1 m x 2 m sample at L10: unconfined, the peak is the UCS test's within
 /// 1% (measured 0.2%: the same sample, its side walls following it out); confined at 5, 10
 /// and 20 MPa the side walls' servos hold sigma_3 within 3% up to the peak (measured 2.4%),
@@ -254,10 +244,10 @@ fn biaxial_tests_give_a_mohr_coulomb_envelope() {
     assert!(gap < 0.01, "unconfined {} against UCS {}", unconfined.peak, ucs.peak);
     for t in &env.tests[1..] {
         assert!(
-            servo_error(t) < 0.03,
+            t.servo_error() < 0.03,
             "sigma_3 {}: servo {}",
             t.confinement,
-            servo_error(t)
+            t.servo_error()
         );
     }
     assert!(env.tests.windows(2).all(|w| w[1].peak > w[0].peak));
@@ -278,7 +268,7 @@ fn biaxial_tests_give_a_mohr_coulomb_envelope() {
             t.peak / 1e6,
             t.young / 1e9,
             t.poisson,
-            if t.confinement > 0.0 { servo_error(t) } else { 0.0 }
+            t.servo_error()
         );
     }
     println!(
@@ -319,10 +309,10 @@ fn triaxial_tests_of_a_prism() {
         ucs.peak / 1e6,
         free.peak / 1e6,
         held.peak / 1e6,
-        servo_error(&held)
+        held.servo_error()
     );
     assert!(gap < 0.02, "{gap}");
-    assert!(servo_error(&held) < 0.03);
+    assert!(held.servo_error() < 0.03);
     assert!(held.peak > free.peak + 10e6);
 }
 

@@ -17,7 +17,7 @@
 //! target is zero).
 
 use crate::wall::{wall_distance, WallDim};
-use dem_core::{finite_vector, non_negative, positive, Dim, InputError, Vector};
+use dem_core::{finite_vector, non_negative, open_fraction, positive, Dim, InputError, Vector};
 
 /// Servo settings of a wall.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -45,13 +45,7 @@ impl<D: Dim> Servo<D> {
         positive("servo area", self.area)?;
         non_negative("servo target stress", self.target_stress)?;
         positive("servo max speed", self.max_speed)?;
-        if !(self.gain_fraction > 0.0 && self.gain_fraction < 1.0) {
-            return Err(InputError::OutOfRange {
-                what: "servo gain fraction",
-                range: "(0, 1)",
-                value: self.gain_fraction,
-            });
-        }
+        open_fraction("servo gain fraction", self.gain_fraction)?;
         Ok(self)
     }
 }

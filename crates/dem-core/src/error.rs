@@ -298,6 +298,19 @@ pub fn non_negative(what: &'static str, value: f64) -> Result<f64, InputError> {
     }
 }
 
+/// Checks that `value` lies strictly between 0 and 1 (a fraction such as a servo gain).
+pub fn open_fraction(what: &'static str, value: f64) -> Result<f64, InputError> {
+    if value > 0.0 && value < 1.0 {
+        Ok(value)
+    } else {
+        Err(InputError::OutOfRange {
+            what,
+            range: "(0, 1)",
+            value,
+        })
+    }
+}
+
 /// Checks that every component of a vector is finite.
 pub fn finite_vector<V: crate::Vector>(what: &'static str, v: V) -> Result<V, InputError> {
     for i in 0..V::N {

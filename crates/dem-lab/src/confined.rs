@@ -35,7 +35,7 @@ use crate::ucs::{crack_counts, half_peak_tangents};
 use crate::vessel::Vessel;
 use crate::LabError;
 use dem_contact::{Servo, WallDim};
-use dem_core::{non_negative, positive, InputError, Vector};
+use dem_core::{non_negative, open_fraction, positive, InputError, Vector};
 
 /// How a sample is confined.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -67,13 +67,7 @@ impl Confinement {
     pub fn validate(&self) -> Result<(), InputError> {
         non_negative("confining stress", self.stress)?;
         positive("confinement tolerance", self.tolerance)?;
-        if !(self.gain_fraction > 0.0 && self.gain_fraction < 1.0) {
-            return Err(InputError::OutOfRange {
-                what: "servo gain fraction",
-                range: "(0, 1)",
-                value: self.gain_fraction,
-            });
-        }
+        open_fraction("servo gain fraction", self.gain_fraction)?;
         Ok(())
     }
 }
@@ -123,6 +117,21 @@ pub struct ConfinedResult {
     pub confinement_steps: u64,
     /// Steps the loading took.
     pub steps: u64,
+}
+
+impl ConfinedResult {
+    /// The largest departure of the side walls' mean stress from the confinement up to the
+    /// peak, relative to the confinement (0 unconfined): how well the servos held it.
+    pub fn servo_error(&self) -> f64 {
+        if self.confinement == 0.0 {
+            return 0.0;
+        }
+        let peak_at = self.curve.iter().position(|c| c.axial_stress == self.peak).unwrap_or(0);
+        self.curve[..=peak_at]
+            .iter()
+            .map(|c| (c.lateral_stress - self.confinement).abs() / self.confinement)
+            .fold(0.0, f64::max)
+    }
 }
 
 /// The cell: a vessel whose walls along the last axis are the platens.

@@ -5,7 +5,7 @@
 use crate::genesis::{grain_extent, RockSimulation};
 use crate::LabError;
 use dem_contact::WallDim;
-use dem_core::{non_negative, positive, InputError, Vector};
+use dem_core::{non_negative, open_fraction, positive, InputError, Vector};
 
 /// How platens load a sample.
 #[derive(Copy, Clone, Debug, PartialEq)]
@@ -48,13 +48,7 @@ impl Loading {
         positive("maximum strain", self.max_strain)?;
         positive("record strain", self.record_strain)?;
         non_negative("platen friction", self.platen_friction)?;
-        if !(self.stop_fraction > 0.0 && self.stop_fraction < 1.0) {
-            return Err(InputError::OutOfRange {
-                what: "stop fraction",
-                range: "(0, 1)",
-                value: self.stop_fraction,
-            });
-        }
+        open_fraction("stop fraction", self.stop_fraction)?;
         Ok(())
     }
 

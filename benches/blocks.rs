@@ -21,7 +21,7 @@ fn blocks(c: &mut Criterion) {
         let pool = pool(threads);
         let mut sim = brick_wall(100, 100).unwrap();
         pool.install(|| sim.run(200)).unwrap();
-        let n = sim.stages.contacts().iter().filter(|c| c.state.is_some()).count();
+        let n = sim.stages.contacts().filter(|c| c.state.is_some()).count();
         g.throughput(Throughput::Elements(n as u64));
         let id = BenchmarkId::new(format!("blocks/{threads}t"), sim.stages.blocks().len());
         g.bench_function(id, |b| b.iter(|| pool.install(|| sim.step()).unwrap()));

@@ -236,7 +236,7 @@ pub fn blocks_png<L: dem_blocky::BlockJointLaw>(
         root.draw(&PathElement::new(outline, BLACK.stroke_width(1)))
             .map_err(|e| err(&e))?;
     }
-    let fmax = stage.contacts().iter().map(|c| c.force.length()).fold(0.0, f64::max);
+    let fmax = stage.contacts().map(|c| c.force.length()).fold(0.0, f64::max);
     if fmax > 0.0 {
         for c in stage.contacts() {
             let half = c.force / fmax * (0.5 * max_length / scale);

@@ -258,11 +258,11 @@ pub fn write_block_contacts<L: dem_blocky::BlockJointLaw>(
     path: &Path,
     stage: &dem_blocky::BlockStage<L>,
 ) -> Result<(), VtkError> {
-    let contacts = stage.contacts();
+    let contacts: Vec<_> = stage.contacts().collect();
     let points: Vec<DVec3> = contacts.iter().map(|c| c.geometry.point.extend(0.0)).collect();
     let n = points.len();
     let scalar = |name: &str, f: &dyn Fn(&dem_blocky::SubContact<L::State>) -> f64| {
-        Attribute::scalars(name, 1).with_data(contacts.iter().map(f).collect::<Vec<f64>>())
+        Attribute::scalars(name, 1).with_data(contacts.iter().map(|c| f(c)).collect::<Vec<f64>>())
     };
     let data = Attributes {
         point: vec![

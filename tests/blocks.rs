@@ -63,7 +63,7 @@ fn a_block_held_by_friction_shears_its_joint_elastically() {
     let shear = (case.base_middle(&sim) - start).dot(case.down_slope());
     let exact = case.exact_elastic_shear();
     assert!((shear / exact - 1.0).abs() < 1e-5, "{shear} {exact}");
-    assert!(sim.stages.contacts().iter().all(|c| !c.slipping));
+    assert!(sim.stages.contacts().all(|c| !c.slipping));
 }
 
 fn rectangle(x: f64, y: f64, w: f64, h: f64) -> Polygon {
@@ -112,7 +112,6 @@ fn a_stack_of_blocks_comes_to_rest_carrying_its_weight() {
         let carried: f64 = sim
             .stages
             .contacts()
-            .iter()
             .map(|c| {
                 let (o, q) = (c.geometry.owner as usize, c.geometry.other as usize);
                 if (o, q) == (k, k - 1) {
@@ -148,7 +147,7 @@ fn a_frictionless_block_bounces_back_to_its_height() {
     while sim.world.time() < 0.5 {
         sim.step().unwrap();
         let p = sim.world.particles();
-        touched |= !sim.stages.contacts().iter().all(|c| c.state.is_none());
+        touched |= !sim.stages.contacts().all(|c| c.state.is_none());
         if touched && p.velocity()[body].y > 0.0 {
             top = top.max(p.position()[body].y);
         }
@@ -269,7 +268,6 @@ fn a_brick_wall_cut_by_two_joint_sets_stands_on_its_base() {
     let carried: f64 = sim
         .stages
         .contacts()
-        .iter()
         .map(|c| match (c.geometry.owner, c.geometry.other) {
             (0, _) => c.force.y,
             (_, 0) => -c.force.y,
@@ -492,13 +490,13 @@ fn a_corner_carries_its_joint_state_across_edges() {
     let mut features = vec![];
     while sim.world.time() < 10.0 {
         sim.step().unwrap();
-        let contacts = sim.stages.contacts();
+        let contacts: Vec<_> = sim.stages.contacts().collect();
         // The tip's arc starts 4 mm above the base: it lands first.
         if sim.world.time() < 0.5 {
             continue;
         }
         assert_eq!(contacts.len(), 1, "{contacts:?}");
-        let c = &contacts[0];
+        let c = contacts[0];
         // At its strength, or within half of it where the load rises around the bend's corner
         // faster than the shear follows: a fresh state would start at k_s du, a tenth of it.
         let s = c.state.expect("closed");

@@ -91,7 +91,6 @@ fn a_custom_glue_holds_a_hanging_block_in_tension() {
     let tension: f64 = sim
         .stages
         .contacts()
-        .iter()
         .map(|c| c.state.map_or(0.0, |s| s.normal * c.geometry.length))
         .sum();
     assert!((tension / weight + 1.0).abs() < 1e-6, "{tension} {weight}");

@@ -127,7 +127,7 @@ fn blocks_and_their_contacts_round_trip() {
     let v1 = sim.world.particles().velocity()[blocks[1].body()];
     assert_eq!((v[3], v[4], v[5]), (v1.x, v1.y, 0.0));
     let c = piece(&dir.join("bc.vtk"));
-    let contacts = sim.stages.contacts();
+    let contacts: Vec<_> = sim.stages.contacts().collect();
     assert_eq!(c.num_points(), contacts.len());
     let normal = array(&c.data.point, "normal_force");
     let p = sim.world.particles();

@@ -129,7 +129,6 @@ impl DirectShear {
             let force = sim
                 .stages
                 .contacts()
-                .iter()
                 .map(|c| {
                     if c.geometry.owner as usize == upper {
                         c.force

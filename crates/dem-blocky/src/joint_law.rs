@@ -196,7 +196,15 @@ impl BlockJointLaw for CoulombSlip {
         } else {
             (p.cohesion, p.friction)
         };
-        let limit = (cohesion + s.normal * friction.tan()).max(0.0);
+        // tan(phi) >= phi: in compression a trial within c + sigma_n phi is within the
+        // strength, and the tangent is needed only beyond it.
+        let trial = s.shear + p.shear_stiffness * du_s;
+        let sure = s.normal >= 0.0 && trial.abs() <= cohesion + s.normal * friction;
+        let limit = if sure {
+            f64::INFINITY
+        } else {
+            (cohesion + s.normal * friction.tan()).max(0.0)
+        };
         if let Some((shear, plastic, dissipated)) = slip(s.shear, du_s, limit, p.shear_stiffness) {
             out.slipping = true;
             out.failed = !s.failed;
@@ -208,7 +216,7 @@ impl BlockJointLaw for CoulombSlip {
             s.normal += p.normal_stiffness * opening;
             out.dissipated = dissipated - dilation_work(carried_before, s.normal, opening);
         } else {
-            s.shear += p.shear_stiffness * du_s;
+            s.shear = trial;
         }
         out.normal = s.normal;
         out.shear = s.shear;

@@ -9,8 +9,10 @@
 //!   concave region is cut into convex blocks).
 //! - [`corner_contact`]: the narrow phase, corner-to-edge and corner-to-corner sub-contacts of
 //!   two rounded blocks with their normals, gaps and lengths.
-//! - [`stage`]: the block stage in the calculation cycle (broad phase, sub-contacts carried
-//!   from step to step, the joint law, time step, energy).
+//! - [`sub_contacts`]: the sub-contacts carried from step to step, their search (a broad
+//!   phase every half a skin of motion) and whose joint state each takes.
+//! - [`stage`]: the block stage in the calculation cycle (the joint law, forces, time step,
+//!   energy).
 //! - [`cutting`]: block generation, a convex region cut by joints (dem-joints' joints, joint
 //!   sets and fracture networks), dead ends kept as cracks or dropped.
 //! - [`joint_law`]: the joint-law trait of block sub-contacts (stresses on a sub-contact's
@@ -49,6 +51,7 @@ pub mod polygon;
 pub mod rounding;
 pub mod slope;
 pub mod stage;
+pub mod sub_contacts;
 pub mod toppling;
 
 mod error;

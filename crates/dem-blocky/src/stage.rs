@@ -2,26 +2,18 @@
 //! Background*, sec. 1.2), a [`ForceStage`] beside dem-contact's, so that blocks move by
 //! dem-core's integrator with its damping, automatic time step, guard and energy ledger.
 //!
-//! Each evaluation places every block where its body is, identifies the sub-contacts
-//! ([`crate::corner_contact`]) among the features that may touch, and updates each by the
-//! joint law. The features are searched again (a sweep along x over the blocks' bounding
-//! circles, then every corner against the other block's edges and corners) only once a
-//! block may have moved by half a skin, half the smallest rounding length, since the last
-//! search: between searches only the features found within the tolerance and the skin are
-//! tested. Then:
+//! Each evaluation places every block where its body is, finds the sub-contacts and the
+//! joint states they carry ([`crate::sub_contacts`]: the features searched every half a skin
+//! of motion, tested exactly by [`crate::corner_contact`]), and updates each by the joint
+//! law:
 //!
-//! - a sub-contact is known by its corner (block and corner) and the other block, so that
-//!   its state goes with it as the corner slides from one edge onto the next, or onto the
-//!   other block's corner; where a corner-to-corner contact turns into the other corner on
-//!   this block's edge, the state passes to the new sub-contact of the two blocks nearest to
-//!   it (within 2 d plus the tolerance);
-//! - it takes a joint state when its gap first closes (to within round-off: blocks cut
-//!   from one region start touching), and keeps it while the gap stays below the tolerance
-//!   (the law sees it open and close again);
 //! - the increments passed to the law are the change of the closure -g since the last
 //!   evaluation (the geometric overlap, so that the normal stress never drifts from it) and
 //!   the relative shear displacement (v_o + w_o x r_o - v_b - w_b x r_b) . t dt at the
 //!   contact point, t = n rotated by +90 degrees;
+//! - a sub-contact takes a joint state when its gap first closes (to within round-off: blocks
+//!   cut from one region start touching), and keeps it while the gap stays below the
+//!   tolerance (the law sees it open and close again);
 //! - the force on the corner's block is L (sigma_n n - tau t), the other block taking its
 //!   opposite, with moments about each centroid (2D: per unit thickness).
 //!
@@ -36,8 +28,8 @@
 //! found again, no sub-contact of its blocks left near it).
 
 use crate::block::{Block, Placed};
-use crate::corner_contact::{self, CornerContact, Feature};
 use crate::joint_law::BlockJointLaw;
+use crate::sub_contacts::{Failure, SubContacts, TOUCHING};
 use crate::{BlockError, Polygon};
 use dem_core::{
     positive, Fixity, ForceBuffers, ForceStage, InputError, Interaction, Particles, StageContext, StageEnergy,
@@ -45,21 +37,7 @@ use dem_core::{
 };
 use glam::DVec2;
 
-/// One sub-contact as the stage keeps it.
-#[derive(Clone, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-pub struct SubContact<S> {
-    /// Its geometry at the last evaluation.
-    pub geometry: CornerContact,
-    /// The closure -g at the last evaluation (m).
-    pub closure: f64,
-    /// The joint's state; `None` until the gap first closes.
-    pub state: Option<S>,
-    /// The force on the corner's block at the last evaluation (N/m).
-    pub force: DVec2,
-    /// Whether it slid at the last evaluation.
-    pub slipping: bool,
-}
+pub use crate::sub_contacts::SubContact;
 
 /// The block stage with the joint law `L`, one joint for every contact. See the module docs.
 /// In a restart file it keeps its blocks, sub-contacts and energy; its search is made anew
@@ -78,7 +56,7 @@ pub struct BlockStage<L: BlockJointLaw> {
     joint: L::Params,
     tolerance: f64,
     blocks: Vec<Block>,
-    contacts: Vec<SubContact<L::State>>,
+    contacts: SubContacts<L::State>,
     friction: f64,
     tractions: Vec<Traction>,
     /// Whether the contacts are an evaluation's (or only found where the blocks start).
@@ -87,27 +65,9 @@ pub struct BlockStage<L: BlockJointLaw> {
     #[cfg_attr(feature = "serde", serde(skip))]
     placed: Vec<Placed>,
     #[cfg_attr(feature = "serde", serde(skip))]
-    found: Vec<CornerContact>,
-    #[cfg_attr(feature = "serde", serde(skip))]
-    next: Vec<SubContact<L::State>>,
-    #[cfg_attr(feature = "serde", serde(skip))]
-    taken: Vec<bool>,
+    bodies: Vec<usize>,
     #[cfg_attr(feature = "serde", serde(skip))]
     touching: Vec<bool>,
-    #[cfg_attr(feature = "serde", serde(skip))]
-    pairs: Vec<(u32, u32)>,
-    #[cfg_attr(feature = "serde", serde(skip))]
-    sweep: Vec<(f64, u32)>,
-    // The search's: features that may touch, by pair of blocks, the blocks' places when
-    // they were found, and the skin they were found within.
-    #[cfg_attr(feature = "serde", serde(skip))]
-    features: Vec<Feature>,
-    #[cfg_attr(feature = "serde", serde(skip))]
-    runs: Vec<(u32, u32, std::ops::Range<usize>)>,
-    #[cfg_attr(feature = "serde", serde(skip))]
-    reference: Vec<(DVec2, f64)>,
-    #[cfg_attr(feature = "serde", serde(skip))]
-    skin: f64,
 }
 
 impl<L: BlockJointLaw + dem_core::FormatName> dem_core::FormatName for BlockStage<L> {
@@ -116,9 +76,6 @@ impl<L: BlockJointLaw + dem_core::FormatName> dem_core::FormatName for BlockStag
         format!("blocks<{}>", L::format_name())
     }
 }
-
-/// The skin of the features' search, as a fraction of the smallest rounding length.
-const SKIN: f64 = 0.5;
 
 /// A stress boundary on one face of a block: the stress on the face's edge, times the edge's
 /// length, acting at its middle (2D: per unit thickness), applied to the block's body as the
@@ -138,21 +95,6 @@ pub struct Traction {
     pub fixed: DVec2,
 }
 
-/// A gap below this fraction of the tolerance is a touch (round-off in the gap of two blocks
-/// cut from one region, which meet at zero gap, is some 1e-16 of their size).
-const TOUCHING: f64 = 1e-9;
-
-/// The order of sub-contacts in the stage's list: by the pair of blocks, then the corner.
-fn key(c: &CornerContact) -> (u32, u32, u32, u32) {
-    let (lo, hi) = pair(c);
-    (lo, hi, c.owner, c.corner)
-}
-
-/// The two blocks of a sub-contact, in order.
-fn pair(c: &CornerContact) -> (u32, u32) {
-    (c.owner.min(c.other), c.owner.max(c.other))
-}
-
 impl<L: BlockJointLaw> BlockStage<L> {
     /// A stage with no blocks yet, its contacts by `law` with the joint `joint`, found within
     /// the contact `tolerance` (m, > 0: gaps below it are tracked). A dilatant joint parts
@@ -167,21 +109,13 @@ impl<L: BlockJointLaw> BlockStage<L> {
             joint,
             tolerance,
             blocks: vec![],
-            contacts: vec![],
+            contacts: SubContacts::default(),
             friction: 0.0,
             tractions: vec![],
             evaluated: false,
             placed: vec![],
-            found: vec![],
-            next: vec![],
-            taken: vec![],
+            bodies: vec![],
             touching: vec![],
-            pairs: vec![],
-            sweep: vec![],
-            features: vec![],
-            runs: vec![],
-            reference: vec![],
-            skin: 0.0,
         })
     }
 
@@ -314,9 +248,10 @@ impl<L: BlockJointLaw> BlockStage<L> {
         &self.blocks
     }
 
-    /// The sub-contacts at the last evaluation, by pair of blocks and corner.
-    pub fn contacts(&self) -> &[SubContact<L::State>] {
-        &self.contacts
+    /// The sub-contacts within the tolerance at the last evaluation, by pair of blocks and
+    /// corner (the corner's block, then the corner).
+    pub fn contacts(&self) -> impl Iterator<Item = &SubContact<L::State>> + '_ {
+        self.contacts.iter()
     }
 
     /// The joint's parameters.
@@ -334,197 +269,51 @@ impl<L: BlockJointLaw> BlockStage<L> {
         Ok(())
     }
 
-    /// Places every block where its body is in `particles`.
+    /// Places every block where its body is in `particles`, and lists the blocks' bodies.
     fn place(&mut self, particles: &Particles<D2>) {
         self.placed.resize_with(self.blocks.len(), Placed::default);
+        self.bodies.clear();
         for (block, placed) in self.blocks.iter().zip(&mut self.placed) {
             let b = block.body();
             placed.place(block, particles.position()[b], particles.rotation()[b]);
+            self.bodies.push(b);
         }
     }
 
-    /// Finds again the features that may touch (the pairs of blocks whose bounding circles
-    /// come within the tolerance and the skin, and their corners' features within those)
-    /// where a block may have moved by half the skin since the last search, or the blocks
-    /// have changed: a block's vertices move by at most |dx| + |d theta| times its reach.
-    fn refresh(&mut self) {
-        let moved = self
-            .blocks
-            .iter()
-            .zip(&self.placed)
-            .zip(&self.reference)
-            .map(|((b, p), &(x, theta))| (p.centre - x).length() + (p.rotation - theta).abs() * b.reach())
-            .fold(0.0, f64::max);
-        if self.reference.len() == self.blocks.len() && 2.0 * moved < self.skin {
-            return;
-        }
-        self.skin = SKIN * self.placed.iter().map(|p| p.rounding).fold(f64::INFINITY, f64::min);
-        let reach = self.tolerance + self.skin;
-        self.sweep.clear();
-        self.sweep.extend(
-            self.blocks
-                .iter()
-                .zip(&self.placed)
-                .enumerate()
-                .map(|(k, (b, p))| (p.centre.x - b.reach(), k as u32)),
-        );
-        self.sweep.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        self.pairs.clear();
-        for (s, &(_, i)) in self.sweep.iter().enumerate() {
-            let (bi, pi) = (&self.blocks[i as usize], &self.placed[i as usize]);
-            let right = pi.centre.x + bi.reach() + reach;
-            for &(left, j) in &self.sweep[s + 1..] {
-                if left > right {
-                    break;
-                }
-                let (bj, pj) = (&self.blocks[j as usize], &self.placed[j as usize]);
-                if (pi.centre - pj.centre).length() < bi.reach() + bj.reach() + reach {
-                    self.pairs.push((i.min(j), i.max(j)));
-                }
-            }
-        }
-        self.pairs.sort_unstable();
-        self.features.clear();
-        self.runs.clear();
-        for &(i, j) in &self.pairs {
-            let start = self.features.len();
-            let (a, b) = (&self.placed[i as usize], &self.placed[j as usize]);
-            corner_contact::candidates(i, a, j, b, reach, &mut self.features);
-            if self.features.len() > start {
-                self.runs.push((i, j, start..self.features.len()));
-            }
-        }
-        self.reference.clear();
-        self.reference
-            .extend(self.placed.iter().map(|p| (p.centre, p.rotation)));
-    }
-
-    /// The sub-contacts now, with the states of those already known.
-    fn identify(&mut self) {
-        self.refresh();
-        self.found.clear();
-        for (i, j, run) in &self.runs {
-            let (a, b) = (&self.placed[*i as usize], &self.placed[*j as usize]);
-            let features = &self.features[run.clone()];
-            corner_contact::contacts(features, (*i, a), (*j, b), self.tolerance, &mut self.found);
-        }
-        self.taken.clear();
-        self.taken.resize(self.contacts.len(), false);
-        self.next.clear();
-        let mut o = 0;
-        for f in &self.found {
-            while o < self.contacts.len() && key(&self.contacts[o].geometry) < key(f) {
-                o += 1;
-            }
-            let known = o < self.contacts.len() && key(&self.contacts[o].geometry) == key(f);
-            let (closure, state) = if known {
-                self.taken[o] = true;
-                (self.contacts[o].closure, self.contacts[o].state)
-            } else {
-                (-f.gap, None)
-            };
-            self.next.push(SubContact {
-                geometry: *f,
-                closure,
-                state,
-                force: DVec2::ZERO,
-                slipping: false,
-            });
-        }
-        // A corner-to-corner contact that became the other corner on this block's edge:
-        // its state passes to the nearest new sub-contact of the same two blocks. A new
-        // sub-contact where one goes on (within the tolerance: two corners meeting, as
-        // where blocks cut side by side meet, found by two tests) takes a copy of its state,
-        // and shares the length with it, so that the forces go on unchanged.
-        for c in self.next.iter_mut().filter(|c| c.state.is_none()) {
-            let blocks = pair(&c.geometry);
-            let reach = 2.0 * self.placed[c.geometry.owner as usize].rounding + self.tolerance;
-            // The old list is in pair order: the pair's run of it.
-            let first = self.contacts.partition_point(|old| pair(&old.geometry) < blocks);
-            let run = self.contacts[first..].partition_point(|old| pair(&old.geometry) == blocks);
-            let distance = |o: usize| (self.contacts[o].geometry.point - c.geometry.point).length();
-            let nearest = |free: bool, within: f64| {
-                (first..first + run)
-                    .filter(|&o| self.taken[o] != free && self.contacts[o].state.is_some())
-                    .map(|o| (o, distance(o)))
-                    .filter(|&(_, d)| d < within)
-                    .min_by(|a, b| a.1.total_cmp(&b.1))
-                    .map(|(o, _)| o)
-            };
-            let (passed, copied) = (nearest(true, reach), nearest(false, self.tolerance));
-            if let Some(o) = passed.or(copied) {
-                c.closure = self.contacts[o].closure;
-                c.state = self.contacts[o].state;
-                if passed.is_some() {
-                    self.taken[o] = true;
-                }
-            }
-        }
+    /// Places the blocks and finds their sub-contacts ([`SubContacts::update`]).
+    fn find(&mut self, particles: &Particles<D2>) -> Result<(), Failure<L::State>> {
+        self.place(particles);
+        self.contacts.update(&self.blocks, &self.placed, self.tolerance)
     }
 }
 
 impl<L: BlockJointLaw> BlockStage<L> {
-    /// A sub-contact of the last evaluation that carried a force and has neither gone on
-    /// ([`Self::identify`]) nor left a sub-contact of its two blocks within 2 d plus the
-    /// tolerance of its point (a sibling at the same spot, as where two corners meet, that
-    /// carries its part).
-    fn lost(&self) -> Option<&SubContact<L::State>> {
-        self.contacts.iter().zip(&self.taken).find_map(|(c, &taken)| {
-            if taken || c.force == DVec2::ZERO {
-                return None;
-            }
-            let blocks = pair(&c.geometry);
-            let reach = 2.0 * self.placed[c.geometry.owner as usize].rounding + self.tolerance;
-            let first = self.next.partition_point(|n| pair(&n.geometry) < blocks);
-            let near = self.next[first..]
-                .iter()
-                .take_while(|n| pair(&n.geometry) == blocks)
-                .any(|n| (n.geometry.point - c.geometry.point).length() < reach);
-            (!near).then_some(c)
-        })
-    }
-}
-
-impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
-    fn accumulate(&mut self, ctx: &StageContext<'_, D2>, out: &mut ForceBuffers<D2>) -> Result<(), StepError> {
-        let p = ctx.particles;
-        self.place(p);
-        self.identify();
-        if let Some(lost) = self.lost() {
-            let g = lost.geometry;
-            return Err(StepError::Stage {
-                step: ctx.step,
-                stage: "blocks",
-                item: format!("corner {} of block {} on block {}", g.corner, g.owner, g.other),
-                problem: format!(
-                    "the sub-contact carried {:e} N/m at its last evaluation and is no longer within the \
-                     contact tolerance {} m (its gap was {:e} m)",
-                    lost.force.length(),
-                    self.tolerance,
-                    g.gap
-                ),
-                fix: "raise the contact tolerance above the joints' dilation, or lower the time step".into(),
-            });
-        }
-        for c in &mut self.next {
-            let g = c.geometry;
-            let closure = -g.gap;
-            if c.state.is_none() {
-                if g.gap > TOUCHING * self.tolerance {
-                    c.closure = closure;
-                    continue;
+    /// The error of a step at which the sub-contacts cannot go on.
+    fn failed(&self, step: u64, p: &Particles<D2>, failure: Failure<L::State>) -> StepError {
+        match failure {
+            Failure::Lost(lost) => {
+                let g = lost.geometry;
+                StepError::Stage {
+                    step,
+                    stage: "blocks",
+                    item: format!("corner {} of block {} on block {}", g.corner, g.owner, g.other),
+                    problem: format!(
+                        "the sub-contact carried {:e} N/m at its last evaluation and is no longer within the \
+                         contact tolerance {} m (its gap was {:e} m)",
+                        lost.force.length(),
+                        self.tolerance,
+                        g.gap
+                    ),
+                    fix: "raise the contact tolerance above the joints' dilation, or lower the time step".into(),
                 }
-                c.closure = 0.0;
             }
-            let state = c.state.get_or_insert_with(|| self.law.new_state(&self.joint));
-            let (owner, other) = (&self.blocks[g.owner as usize], &self.blocks[g.other as usize]);
-            let (a, b) = (owner.body(), other.body());
-            let d = self.placed[g.owner as usize]
-                .rounding
-                .min(self.placed[g.other as usize].rounding);
-            if closure > 0.5 * d {
-                return Err(StepError::Stage {
-                    step: ctx.step,
+            Failure::Overlap { contact: g, rounding } => {
+                let (a, b) = (
+                    self.blocks[g.owner as usize].body(),
+                    self.blocks[g.other as usize].body(),
+                );
+                StepError::Stage {
+                    step,
                     stage: "blocks",
                     item: format!(
                         "corner {} of block {} (body {}) on block {} (body {})",
@@ -535,14 +324,37 @@ impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
                         p.id(b)
                     ),
                     problem: format!(
-                        "the blocks overlap by {closure} m, beyond half the rounding length {d} m, where the \
-                         corner may pass the edge unseen"
+                        "the blocks overlap by {} m, beyond half the rounding length {rounding} m, where the \
+                         corner may pass the edge unseen",
+                        -g.gap
                     ),
                     fix: "raise the joint normal stiffness, lower the loading rate or the time step, or round \
                           the corners at a larger length"
                         .into(),
-                });
+                }
             }
+        }
+    }
+}
+
+impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
+    fn accumulate(&mut self, ctx: &StageContext<'_, D2>, out: &mut ForceBuffers<D2>) -> Result<(), StepError> {
+        let p = ctx.particles;
+        if let Err(failure) = self.find(p) {
+            return Err(self.failed(ctx.step, p, failure));
+        }
+        for c in self.contacts.iter_mut() {
+            let g = c.geometry;
+            let closure = -g.gap;
+            if c.state.is_none() {
+                if g.gap > TOUCHING * self.tolerance {
+                    c.closure = closure;
+                    continue;
+                }
+                c.closure = 0.0;
+            }
+            let state = c.state.get_or_insert_with(|| self.law.new_state(&self.joint));
+            let (a, b) = (self.bodies[g.owner as usize], self.bodies[g.other as usize]);
             let (ra, rb) = (g.point - p.position()[a], g.point - p.position()[b]);
             let (wa, wb) = (p.angular_velocity()[a], p.angular_velocity()[b]);
             let relative = p.velocity()[a] + wa * ra.perp() - p.velocity()[b] - wb * rb.perp();
@@ -561,17 +373,15 @@ impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
                 out.moment[b] -= rb.perp_dot(c.force);
             }
         }
-        std::mem::swap(&mut self.contacts, &mut self.next);
         self.evaluated = true;
         Ok(())
     }
 
     fn add_stiffness(&mut self, particles: &Particles<D2>, sums: &mut StiffnessSums) {
+        // Before the first evaluation: the sub-contacts where the blocks start (where they
+        // cannot go on, the first evaluation says why).
         if !self.evaluated {
-            // Before the first evaluation: the sub-contacts where the blocks start.
-            self.place(particles);
-            self.identify();
-            std::mem::swap(&mut self.contacts, &mut self.next);
+            let _ = self.find(particles);
         }
         let fresh = self.law.new_state(&self.joint);
         let (kn, ks) = self.law.stiffness(&self.joint, &fresh);
@@ -579,7 +389,7 @@ impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
         // longest edge, so that a scene of falling blocks has a step before they touch.
         self.touching.clear();
         self.touching.resize(self.blocks.len(), false);
-        for c in &self.contacts {
+        for c in self.contacts.iter() {
             self.touching[c.geometry.owner as usize] = true;
             self.touching[c.geometry.other as usize] = true;
         }
@@ -588,7 +398,7 @@ impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
             sums.translational[block.body()] += k;
             sums.rotational[block.body()] += k * block.reach() * block.reach();
         }
-        for c in &self.contacts {
+        for c in self.contacts.iter() {
             let (kn, ks) = self.law.stiffness(&self.joint, c.state.as_ref().unwrap_or(&fresh));
             let k = (kn + ks) * c.geometry.length;
             for block in [c.geometry.owner, c.geometry.other] {

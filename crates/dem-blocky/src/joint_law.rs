@@ -368,6 +368,29 @@ mod tests {
         );
     }
 
+    /// In tension (sigma_n = -0.3 MPa, within T) the strength c + sigma_n tan(35 deg) =
+    /// 0.78994 MPa lies below c + sigma_n phi: a trial between the two slips back to it. In
+    /// compression a trial between c + sigma_n phi and the strength holds.
+    #[test]
+    fn the_strength_is_c_plus_sigma_n_tan_phi_in_tension_and_compression() {
+        let (law, p) = (CoulombSlip, joint());
+        let (phi, c) = (p.friction, p.cohesion);
+        let mut s = law.new_state(&p);
+        law.stress(&p, &mut s, -0.3e6 / p.normal_stiffness, 0.0);
+        let strength = c - 0.3e6 * phi.tan();
+        let between = 0.5 * (strength + c - 0.3e6 * phi);
+        let out = law.stress(&p, &mut s, 0.0, between / p.shear_stiffness);
+        assert!(
+            out.slipping && (out.shear - strength).abs() < 1e-9 * strength,
+            "{out:?} {strength}"
+        );
+        let mut s = law.new_state(&p);
+        law.stress(&p, &mut s, 2e6 / p.normal_stiffness, 0.0);
+        let between = 0.5 * (c + 2e6 * phi + c + 2e6 * phi.tan());
+        let out = law.stress(&p, &mut s, 0.0, between / p.shear_stiffness);
+        assert!(!out.slipping && (out.shear - between).abs() < 1e-9 * between, "{out:?}");
+    }
+
     #[test]
     fn bad_parameters_are_refused_naming_the_value() {
         let mut p = joint();

@@ -32,8 +32,8 @@ use crate::joint_law::BlockJointLaw;
 use crate::sub_contacts::{Failure, SubContacts, TOUCHING};
 use crate::{BlockError, Polygon};
 use dem_core::{
-    positive, Fixity, ForceBuffers, ForceStage, InputError, Interaction, Particles, StageContext, StageEnergy,
-    StepError, StiffnessSums, World, D2,
+    positive, BodyLoad, Fixity, ForceBuffers, ForceStage, InputError, Interaction, Particles, StageContext,
+    StageEnergy, StepError, StiffnessSums, World, D2,
 };
 use glam::DVec2;
 
@@ -66,6 +66,8 @@ pub struct BlockStage<L: BlockJointLaw> {
     placed: Vec<Placed>,
     #[cfg_attr(feature = "serde", serde(skip))]
     bodies: Vec<usize>,
+    #[cfg_attr(feature = "serde", serde(skip))]
+    loads: Vec<BodyLoad<D2>>,
     #[cfg_attr(feature = "serde", serde(skip))]
     touching: Vec<bool>,
 }
@@ -115,6 +117,7 @@ impl<L: BlockJointLaw> BlockStage<L> {
             evaluated: false,
             placed: vec![],
             bodies: vec![],
+            loads: vec![],
             touching: vec![],
         })
     }
@@ -283,7 +286,8 @@ impl<L: BlockJointLaw> BlockStage<L> {
     /// Places the blocks and finds their sub-contacts ([`SubContacts::update`]).
     fn find(&mut self, particles: &Particles<D2>) -> Result<(), Failure<L::State>> {
         self.place(particles);
-        self.contacts.update(&self.blocks, &self.placed, self.tolerance)
+        let bodies = (&self.bodies[..], particles.len());
+        self.contacts.update(&self.blocks, bodies, &self.placed, self.tolerance)
     }
 }
 
@@ -291,6 +295,7 @@ impl<L: BlockJointLaw> BlockStage<L> {
     /// The error of a step at which the sub-contacts cannot go on.
     fn failed(&self, step: u64, p: &Particles<D2>, failure: Failure<L::State>) -> StepError {
         match failure {
+            Failure::Bodies(e) => StepError::Input(e),
             Failure::Lost(lost) => {
                 let g = lost.geometry;
                 StepError::Stage {
@@ -343,36 +348,38 @@ impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
         if let Err(failure) = self.find(p) {
             return Err(self.failed(ctx.step, p, failure));
         }
-        for c in self.contacts.iter_mut() {
+        let (law, joint, bodies) = (&self.law, &self.joint, &self.bodies);
+        let touching = TOUCHING * self.tolerance;
+        let eval = |c: &mut SubContact<L::State>| {
             let g = c.geometry;
             let closure = -g.gap;
             if c.state.is_none() {
-                if g.gap > TOUCHING * self.tolerance {
+                if g.gap > touching {
                     c.closure = closure;
-                    continue;
+                    return (BodyLoad::default(), BodyLoad::default(), 0.0);
                 }
                 c.closure = 0.0;
             }
-            let state = c.state.get_or_insert_with(|| self.law.new_state(&self.joint));
-            let (a, b) = (self.bodies[g.owner as usize], self.bodies[g.other as usize]);
+            let state = c.state.get_or_insert_with(|| law.new_state(joint));
+            let (a, b) = (bodies[g.owner as usize], bodies[g.other as usize]);
             let (ra, rb) = (g.point - p.position()[a], g.point - p.position()[b]);
             let (wa, wb) = (p.angular_velocity()[a], p.angular_velocity()[b]);
             let relative = p.velocity()[a] + wa * ra.perp() - p.velocity()[b] - wb * rb.perp();
             let t = g.normal.perp();
-            let stress = self
-                .law
-                .stress(&self.joint, state, closure - c.closure, relative.dot(t) * ctx.dt);
+            let stress = law.stress(joint, state, closure - c.closure, relative.dot(t) * ctx.dt);
             c.closure = closure;
             c.slipping = stress.slipping;
             c.force = g.length * (stress.normal * g.normal - stress.shear * t);
-            self.friction += g.length * stress.dissipated;
-            out.force[a] += c.force;
-            out.force[b] -= c.force;
-            if ctx.rotation {
-                out.moment[a] += ra.perp_dot(c.force);
-                out.moment[b] -= rb.perp_dot(c.force);
-            }
-        }
+            let on = |arm: DVec2, force: DVec2| BodyLoad {
+                force,
+                moment: arm.perp_dot(force),
+            };
+            (on(ra, c.force), on(rb, -c.force), g.length * stress.dissipated)
+        };
+        self.loads.clear();
+        self.loads.resize(p.len(), BodyLoad::default());
+        self.friction += self.contacts.evaluate(bodies, eval, &mut self.loads);
+        out.add_loads(&self.loads, ctx.rotation);
         self.evaluated = true;
         Ok(())
     }

@@ -25,6 +25,8 @@
 
 use crate::block::{Block, Placed};
 use crate::corner_contact::{self, CornerContact, Feature};
+use dem_core::shards::{for_each_part, scatter_batched, Shards};
+use dem_core::{BodyLoad, InputError, D2};
 use glam::DVec2;
 use std::ops::Range;
 
@@ -98,6 +100,8 @@ pub(crate) enum Failure<S> {
     Lost(SubContact<S>),
     /// A sub-contact overlaps by more than half the rounding length `rounding` (m).
     Overlap { contact: CornerContact, rounding: f64 },
+    /// The blocks' bodies do not follow their order (the sums by shard need them to).
+    Bodies(InputError),
 }
 
 /// The sub-contacts of a block system and their search. See the module docs.
@@ -121,9 +125,23 @@ pub(crate) struct SubContacts<S> {
     reference: Vec<(DVec2, f64)>,
     #[cfg_attr(feature = "serde", serde(skip))]
     skin: f64,
-    // Scratch, kept to spare allocations.
+    // The slots cut by the shards of their pairs' first bodies (dem-core's deterministic
+    // sums, so that any number of threads gives the same bits), built for the grouping of
+    // that revision.
     #[cfg_attr(feature = "serde", serde(skip))]
-    scratch: Scratch<S>,
+    shards: Shards,
+    #[cfg_attr(feature = "serde", serde(skip))]
+    ends: Vec<[u32; 2]>,
+    #[cfg_attr(feature = "serde", serde(skip))]
+    revision: u64,
+    // Scratch, kept to spare allocations: one per shard, the shards' crossing loads and
+    // their dissipation.
+    #[cfg_attr(feature = "serde", serde(skip))]
+    scratch: Vec<Scratch<S>>,
+    #[cfg_attr(feature = "serde", serde(skip))]
+    records: Vec<BodyLoad<D2>>,
+    #[cfg_attr(feature = "serde", serde(skip))]
+    tallies: Vec<f64>,
     #[cfg_attr(feature = "serde", serde(skip))]
     pairs: Vec<(u32, u32)>,
     #[cfg_attr(feature = "serde", serde(skip))]
@@ -150,7 +168,12 @@ impl<S> Default for SubContacts<S> {
             runs: vec![],
             reference: vec![],
             skin: 0.0,
-            scratch: Scratch::default(),
+            shards: Shards::default(),
+            ends: vec![],
+            revision: 0,
+            scratch: vec![],
+            records: vec![],
+            tallies: vec![],
             pairs: vec![],
             sweep: vec![],
         }
@@ -175,31 +198,106 @@ fn contact_key(c: &CornerContact) -> (u32, u32, u32, u32) {
     key(c.owner, c.other, c.corner)
 }
 
-impl<S: Copy> SubContacts<S> {
+impl<S: Copy + Send + Sync> SubContacts<S> {
     /// The sub-contacts within the tolerance at the last evaluation, by pair of blocks and
     /// corner.
     pub fn iter(&self) -> impl Iterator<Item = &SubContact<S>> + '_ {
         self.slots.iter().filter(|s| s.touching).map(|s| &s.contact)
     }
 
-    /// As [`Self::iter`], to update them.
-    pub fn iter_mut(&mut self) -> impl Iterator<Item = &mut SubContact<S>> + '_ {
-        self.slots.iter_mut().filter(|s| s.touching).map(|s| &mut s.contact)
+    /// Finds the sub-contacts of the blocks placed as `placed` (their bodies `bodies` of
+    /// `particles` in the world), within `tolerance` (m), and the joint states they take,
+    /// searching anew where a block may have moved by half the skin: the slots found touch,
+    /// with their geometry, the others no longer touch and lose their states. Forces are left
+    /// at zero, for the joint law to set. The pairs are updated shard by shard, on rayon's
+    /// threads with dem-core's `parallel` feature; on a failure (the first in the slots'
+    /// order) the world cannot go on, and some pairs may be updated.
+    pub fn update(
+        &mut self,
+        blocks: &[Block],
+        (bodies, particles): (&[usize], usize),
+        placed: &[Placed],
+        tolerance: f64,
+    ) -> Result<(), Failure<S>> {
+        self.refresh(blocks, placed, tolerance);
+        let built_for = (self.revision, particles);
+        if self.shards.built_for != Some(built_for) {
+            self.ends.clear();
+            self.ends.extend(self.slots.iter().map(|s| {
+                let (a, b) = pair(&s.contact.geometry);
+                let (a, b) = (bodies[a as usize] as u32, bodies[b as usize] as u32);
+                [a.min(b), a.max(b)]
+            }));
+            let ends = &self.ends;
+            self.shards
+                .build(ends.len(), |k| ends[k], particles, built_for)
+                .map_err(Failure::Bodies)?;
+        }
+        let count = self.shards.count();
+        self.scratch.resize_with(count, Scratch::default);
+        let mut parts = Vec::with_capacity(count);
+        let (mut slots, mut runs) = (&mut self.slots[..], &self.runs[..]);
+        for (b, scratch) in self.scratch.iter_mut().enumerate() {
+            let (start, end) = (self.shards.item_start[b], self.shards.item_start[b + 1]);
+            let (own, rest) = std::mem::take(&mut slots).split_at_mut(end - start);
+            slots = rest;
+            let (own_runs, rest) = runs.split_at(runs.partition_point(|r| (r.2.start as usize) < end));
+            runs = rest;
+            parts.push((own, own_runs, start as u32, scratch, Ok(())));
+        }
+        let features = &self.features;
+        for_each_part(&mut parts, |(slots, runs, start, scratch, result)| {
+            *result = runs.iter().try_for_each(|&(i, j, ref range)| {
+                let slots = &mut slots[(range.start - *start) as usize..(range.end - *start) as usize];
+                let pair = ((i, &placed[i as usize]), (j, &placed[j as usize]));
+                update_pair(slots, features, pair, tolerance, scratch)
+            });
+        });
+        parts.into_iter().try_for_each(|part| part.4)
     }
 
-    /// Finds the sub-contacts of the blocks placed as `placed`, within `tolerance` (m), and
-    /// the joint states they take, searching anew where a block may have moved by half the
-    /// skin: the slots found touch, with their geometry, the others no longer touch and lose
-    /// their states. Forces are left at zero, for the joint law to set. On a failure the
-    /// pairs after the failing one are left as they were.
-    pub fn update(&mut self, blocks: &[Block], placed: &[Placed], tolerance: f64) -> Result<(), Failure<S>> {
-        self.refresh(blocks, placed, tolerance);
-        for &(i, j, ref range) in &self.runs {
-            let slots = &mut self.slots[range.start as usize..range.end as usize];
-            let pair = ((i, &placed[i as usize]), (j, &placed[j as usize]));
-            update_pair(slots, &self.features, pair, tolerance, &mut self.scratch)?;
-        }
-        Ok(())
+    /// Evaluates every touching sub-contact by `eval`, which updates it (its state and
+    /// force) and gives its loads on the corner's block and on the other block and the
+    /// energy it dissipated (J/m); adds the loads to `loads` (one per particle), by the
+    /// bodies' shards (on rayon's threads with dem-core's `parallel` feature, the same bits
+    /// on any number), and returns the energy dissipated, summed shard by shard.
+    pub fn evaluate<E>(&mut self, bodies: &[usize], eval: E, loads: &mut [BodyLoad<D2>]) -> f64
+    where
+        E: Fn(&mut SubContact<S>) -> (BodyLoad<D2>, BodyLoad<D2>, f64) + Sync,
+    {
+        let first = |c: &CornerContact| bodies[c.owner as usize] < bodies[c.other as usize];
+        let ends = &self.ends;
+        let batch = |batch: dem_core::shards::Batch,
+                     part: &mut &mut [Slot<S>],
+                     dissipated: &mut f64,
+                     terms: &mut [[BodyLoad<D2>; 2]]| {
+            for (m, term) in terms.iter_mut().enumerate() {
+                let slot = &mut part[batch.local + m];
+                if !slot.touching {
+                    *term = [BodyLoad::default(); 2];
+                    continue;
+                }
+                let (owner, other, lost) = eval(&mut slot.contact);
+                *dissipated += lost;
+                *term = if first(&slot.contact.geometry) {
+                    [owner, other]
+                } else {
+                    [other, owner]
+                };
+            }
+        };
+        let slots = &mut self.slots[..];
+        let ends = |k: usize| ends[k];
+        scatter_batched(
+            &self.shards,
+            ends,
+            slots,
+            batch,
+            &mut self.records,
+            loads,
+            &mut self.tallies,
+        );
+        self.tallies.iter().sum()
     }
 
     /// Searches again (the pairs of blocks whose bounding circles come within the tolerance
@@ -257,6 +355,7 @@ impl<S: Copy> SubContacts<S> {
     /// Groups the search's features into slots (runs of one owner and corner), each touching
     /// sub-contact handed to its corner's new slot, and the slots into runs by pair.
     fn regroup(&mut self) {
+        self.revision += 1;
         let mut old = std::mem::take(&mut self.slots)
             .into_iter()
             .filter(|s| s.touching)

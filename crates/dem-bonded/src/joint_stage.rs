@@ -22,10 +22,10 @@ use crate::joint_law::{JointInput, JointLaw};
 use crate::law::BreakMode;
 use crate::pair_table::{check_pairs, force_magnitude_sum, list_pairs, ready_shards, renumbered};
 use crate::sides::{AcrossJoints, JointSides};
-use crate::stage::{add_loads, add_pair_stiffness, Load};
+use crate::stage::add_pair_stiffness;
 use dem_core::shards::{Batch, Shards};
 use dem_core::{
-    Dim, EnergyKind, EnergyTerm, ForceBuffers, ForceStage, InputError, Interaction, Particles, Renumbering,
+    BodyLoad, Dim, EnergyKind, EnergyTerm, ForceBuffers, ForceStage, InputError, Interaction, Particles, Renumbering,
     StageContext, StageEnergy, StepError, StiffnessSums, Vector,
 };
 use dem_joints::Joint;
@@ -73,9 +73,9 @@ pub struct JointStage<D: Dim, L: JointLaw<D>> {
     #[cfg_attr(feature = "serde", serde(skip))]
     revision: u64,
     #[cfg_attr(feature = "serde", serde(skip))]
-    records: Vec<Load<D>>,
+    records: Vec<BodyLoad<D>>,
     #[cfg_attr(feature = "serde", serde(skip))]
-    loads: Vec<Load<D>>,
+    loads: Vec<BodyLoad<D>>,
     #[cfg_attr(feature = "serde", serde(skip))]
     tallies: Vec<Tally>,
 }
@@ -321,7 +321,7 @@ impl<D: Dim, L: JointLaw<D>> JointStage<D, L> {
         state: &mut L::State,
         force: &mut D::Vector,
         tally: &mut Tally,
-    ) -> [Load<D>; 2] {
+    ) -> [BodyLoad<D>; 2] {
         let p = ctx.particles;
         let (i, j) = (self.table.pairs[k].0 as usize, self.table.pairs[k].1 as usize);
         let (centres, gap, (li, lj)) = pair_frame(p, (i, j));
@@ -345,7 +345,7 @@ impl<D: Dim, L: JointLaw<D>> JointStage<D, L> {
             tally.parted += 0.5 * (before + self.law.strain_energy(params, state));
             tally.ended.push(k);
             *force = D::Vector::ZERO;
-            return [Load::default(); 2];
+            return [BodyLoad::default(); 2];
         }
         let out = self.law.force(params, &input, state);
         tally.friction += out.friction_dissipated;
@@ -359,7 +359,7 @@ impl<D: Dim, L: JointLaw<D>> JointStage<D, L> {
             tally.parted += self.law.strain_energy(params, state);
             tally.ended.push(k);
             *force = D::Vector::ZERO;
-            return [Load::default(); 2];
+            return [BodyLoad::default(); 2];
         }
         if ctx.track_energy {
             tally.strain += self.law.strain_energy(params, state);
@@ -368,11 +368,11 @@ impl<D: Dim, L: JointLaw<D>> JointStage<D, L> {
         // arm_i = l_i n, arm_j = -l_j n along the line of centres n: arm x F from n x F.
         let nf = D::cross(centres, out.force);
         [
-            Load {
+            BodyLoad {
                 force: -out.force,
                 moment: nf * -li,
             },
-            Load {
+            BodyLoad {
                 force: out.force,
                 moment: nf * -lj,
             },
@@ -468,7 +468,7 @@ impl<D: Dim, L: JointLaw<D>> ForceStage<D> for JointStage<D, L> {
         self.detect(p)?;
         ready_shards(&mut self.shards, &self.table.pairs, self.revision, p.len())?;
         self.loads.clear();
-        self.loads.resize(p.len(), Load::default());
+        self.loads.resize(p.len(), BodyLoad::default());
         let mut states = std::mem::take(&mut self.table.states);
         let mut forces = std::mem::take(&mut self.table.forces);
         let (mut records, mut loads, mut tallies) = (
@@ -480,7 +480,7 @@ impl<D: Dim, L: JointLaw<D>> ForceStage<D> for JointStage<D, L> {
         let eval = |b: Batch,
                     part: &mut (&mut [L::State], &mut [D::Vector]),
                     tally: &mut Tally,
-                    terms: &mut [[Load<D>; 2]]| {
+                    terms: &mut [[BodyLoad<D>; 2]]| {
             for (m, term) in terms.iter_mut().enumerate() {
                 let local = b.local + m;
                 *term = this.evaluate(ctx, b.at + m, &mut part.0[local], &mut part.1[local], tally);
@@ -498,7 +498,7 @@ impl<D: Dim, L: JointLaw<D>> ForceStage<D> for JointStage<D, L> {
             &mut tallies,
         );
         (self.table.states, self.table.forces, self.records) = (states, forces, records);
-        add_loads(&loads, out, ctx.rotation);
+        out.add_loads(&loads, ctx.rotation);
         self.loads = loads;
         self.strain = tallies.iter().map(|t| t.strain).sum();
         for t in &tallies {

@@ -23,7 +23,7 @@ use crate::store::{BondStore, StatePart};
 use dem_core::lanes::{F64s, Isa, LaneJob, Lanes, Simd, LANES};
 use dem_core::shards::{Batch, Shards, BATCH};
 use dem_core::{
-    AngularLanes, Dim, EnergyKind, EnergyTerm, ForceBuffers, ForceStage, InputError, Interaction, Particles,
+    AngularLanes, BodyLoad, Dim, EnergyKind, EnergyTerm, ForceBuffers, ForceStage, InputError, Interaction, Particles,
     Renumbering, StageContext, StageEnergy, StepError, StiffnessSums, Vector, VectorLanes,
 };
 
@@ -68,9 +68,9 @@ pub struct BondStage<D: Dim, L: BondLaw<D>> {
     revision: u64,
     /// Scratch: the shards' crossing terms and each particle's sum.
     #[cfg_attr(feature = "serde", serde(skip))]
-    records: Vec<Load<D>>,
+    records: Vec<BodyLoad<D>>,
     #[cfg_attr(feature = "serde", serde(skip))]
-    loads: Vec<Load<D>>,
+    loads: Vec<BodyLoad<D>>,
     /// The bonds' stiffness summed per particle, for a law whose stiffness is fixed.
     #[cfg_attr(feature = "serde", serde(skip))]
     stiffness: StiffnessCache,
@@ -100,20 +100,6 @@ struct Tally {
 #[cfg(feature = "serde")]
 fn lanes_by_default() -> bool {
     true
-}
-
-/// What a bond puts on one of its particles: a force and a moment.
-#[derive(Copy, Clone, Debug, Default)]
-pub(crate) struct Load<D: Dim> {
-    pub(crate) force: D::Vector,
-    pub(crate) moment: D::Angular,
-}
-
-impl<D: Dim> std::ops::AddAssign for Load<D> {
-    fn add_assign(&mut self, o: Self) {
-        self.force += o.force;
-        self.moment += o.moment;
-    }
 }
 
 impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
@@ -330,11 +316,11 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
         let p = ctx.particles;
         ready_shards(&mut self.shards, &self.pairs, self.revision, p.len())?;
         self.loads.clear();
-        self.loads.resize(p.len(), Load::default());
+        self.loads.resize(p.len(), BodyLoad::default());
         let simd = if self.lanes { Isa::detect() } else { None };
         let (law, params, pairs) = (&self.law, &self.params[..], &self.pairs[..]);
         let columns = Columns { params, pairs };
-        let eval = |batch: Batch, part: &mut ShardPart<'_, D, L>, tally: &mut Tally, terms: &mut [[Load<D>; 2]]| {
+        let eval = |batch: Batch, part: &mut ShardPart<'_, D, L>, tally: &mut Tally, terms: &mut [[BodyLoad<D>; 2]]| {
             Self::evaluate_batch(simd, law, columns, ctx, batch, part, tally, terms)
         };
         let bodies = |k: usize| [pairs[k].0, pairs[k].1];
@@ -347,7 +333,7 @@ impl<D: Dim, L: BondLaw<D>> ForceStage<D> for BondStage<D, L> {
             &mut self.loads,
             &mut self.tallies,
         );
-        add_loads(&self.loads, out, ctx.rotation);
+        out.add_loads(&self.loads, ctx.rotation);
         let strain = self.tallies.iter().map(|t| t.strain).sum();
         let mut gone = Vec::new();
         for &(k, mode, held) in self.tallies.iter().flat_map(|t| &t.breaks) {
@@ -502,7 +488,7 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         batch: Batch,
         part: &mut ShardPart<'_, D, L>,
         tally: &mut Tally,
-        terms: &mut [[Load<D>; 2]],
+        terms: &mut [[BodyLoad<D>; 2]],
     ) {
         let whole = if simd.is_some() { batch.len / LANES * LANES } else { 0 };
         if let Some(isa) = simd {
@@ -542,7 +528,7 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         batch: Batch,
         (states, forces): &mut ShardPart<'_, D, L>,
         tally: &mut Tally,
-        terms: &mut [[Load<D>; 2]],
+        terms: &mut [[BodyLoad<D>; 2]],
     ) {
         let p = ctx.particles;
         let (x, r, v) = (p.position(), p.radius(), p.velocity());
@@ -589,18 +575,18 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
             for (l, out) in out.iter_mut().enumerate() {
                 if let Some(mode) = res.broken(l) {
                     tally.breaks.push((first + l, mode, held[l]));
-                    *out = [Load::default(); 2];
+                    *out = [BodyLoad::default(); 2];
                     continue;
                 }
                 if ctx.track_energy {
                     tally.strain += strain[l];
                 }
                 *out = [
-                    Load {
+                    BodyLoad {
                         force: -force[l],
                         moment: on_i[l],
                     },
-                    Load {
+                    BodyLoad {
                         force: force[l],
                         moment: on_j[l],
                     },
@@ -623,7 +609,7 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         (k, local): (usize, usize),
         (states, forces): &mut ShardPart<'_, D, L>,
         tally: &mut Tally,
-    ) -> [Load<D>; 2] {
+    ) -> [BodyLoad<D>; 2] {
         let p = ctx.particles;
         let (v, w) = (p.velocity(), p.angular_velocity());
         let mut rel = v[j] - v[i];
@@ -650,7 +636,7 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
             let held = 0.5 * (law.strain_energy(params, &before) + law.strain_energy(params, &state));
             tally.breaks.push((k, mode, held));
             forces[local] = D::Vector::ZERO;
-            return [Load::default(); 2];
+            return [BodyLoad::default(); 2];
         }
         if ctx.track_energy {
             tally.strain += law.strain_energy(params, &state);
@@ -659,11 +645,11 @@ impl<D: Dim, L: BondLaw<D>> BondStage<D, L> {
         // arm_i = l_i n, arm_j = -l_j n: arm x F from the one product n x F.
         let nf = D::cross(normal, res.force);
         [
-            Load {
+            BodyLoad {
                 force: -res.force,
                 moment: nf * -li - res.moment,
             },
-            Load {
+            BodyLoad {
                 force: res.force,
                 moment: nf * -lj + res.moment,
             },
@@ -679,7 +665,7 @@ struct Groups<'a, 'p, D: Dim, L: BondLaw<D>> {
     batch: Batch,
     part: &'a mut ShardPart<'p, D, L>,
     tally: &'a mut Tally,
-    terms: &'a mut [[Load<D>; 2]],
+    terms: &'a mut [[BodyLoad<D>; 2]],
 }
 
 impl<D: Dim, L: BondLaw<D>> LaneJob for Groups<'_, '_, D, L> {
@@ -701,15 +687,6 @@ impl<D: Dim, L: BondLaw<D>> LaneJob for Groups<'_, '_, D, L> {
 }
 
 /// Adds each particle's load to the stage buffers (its moment only with `rotation`).
-pub(crate) fn add_loads<D: Dim>(loads: &[Load<D>], out: &mut ForceBuffers<D>, rotation: bool) {
-    for (i, load) in loads.iter().enumerate() {
-        out.force[i] += load.force;
-        if rotation {
-            out.moment[i] += load.moment;
-        }
-    }
-}
-
 /// Adds a pair's stiffness `s` to its particles `(i, j)`: translational, and rotational with
 /// the shear's term k_s l^2 through the lever arms `(l_i, l_j)`.
 pub(crate) fn add_pair_stiffness(

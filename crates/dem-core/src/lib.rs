@@ -128,7 +128,7 @@ pub use particles::{Fixity, ParticleDesc, Particles};
 pub use periodic::{Period, Periodic};
 pub use renumber::Renumbering;
 pub use spring::{AnchorSpring, AnchorSprings};
-pub use stage::{ForceBuffers, ForceStage, MotionContext, StageContext, StageEnergy};
+pub use stage::{BodyLoad, ForceBuffers, ForceStage, MotionContext, StageContext, StageEnergy};
 pub use timestep::{critical_time_step, damped_step, StiffnessSums, TimeStep, DEFAULT_SAFETY};
 pub use world::{Simulation, UnbalancedForce, World, WorldConfig};
 

@@ -323,7 +323,7 @@ pub fn scatter_batched<const K: usize, P, T, A, B, E>(
 type Part<'a, P, T, A> = (usize, P, &'a mut [T], &'a mut [T], &'a mut A);
 
 /// Runs `f` on every part, on rayon's threads with the `parallel` feature.
-fn for_each_part<P: Send>(parts: &mut [P], f: impl Fn(&mut P) + Sync) {
+pub fn for_each_part<P: Send>(parts: &mut [P], f: impl Fn(&mut P) + Sync) {
     #[cfg(feature = "parallel")]
     if parts.len() > 1 && rayon::current_num_threads() > 1 {
         use rayon::prelude::*;

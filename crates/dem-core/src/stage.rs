@@ -25,7 +25,34 @@ pub struct ForceBuffers<D: Dim> {
     pub moment: Vec<D::Angular>,
 }
 
+/// What an interaction puts on one of its bodies: a force and a moment (the term that
+/// [`crate::shards`] sums per body).
+#[derive(Copy, Clone, Debug, Default, PartialEq)]
+pub struct BodyLoad<D: Dim> {
+    /// Force (N; 2D: per unit thickness).
+    pub force: D::Vector,
+    /// Moment (N m).
+    pub moment: D::Angular,
+}
+
+impl<D: Dim> std::ops::AddAssign for BodyLoad<D> {
+    fn add_assign(&mut self, o: Self) {
+        self.force += o.force;
+        self.moment += o.moment;
+    }
+}
+
 impl<D: Dim> ForceBuffers<D> {
+    /// Adds `loads` (one per particle) to the buffers, the moments only with `rotation`.
+    pub fn add_loads(&mut self, loads: &[BodyLoad<D>], rotation: bool) {
+        for (i, load) in loads.iter().enumerate() {
+            self.force[i] += load.force;
+            if rotation {
+                self.moment[i] += load.moment;
+            }
+        }
+    }
+
     /// Sizes the buffers for `n` particles and zeroes them, unless `zero` is false (the first
     /// stage then zeroes them itself).
     pub(crate) fn reset(&mut self, n: usize, rotation: bool, zero: bool) {

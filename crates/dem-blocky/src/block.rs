@@ -136,7 +136,7 @@ impl Placed {
         self.normal.clear();
         self.length.clear();
         for k in 0..n {
-            let edge = self.vertices[(k + 1) % n] - self.vertices[k];
+            let edge = self.vertices[self.next(k)] - self.vertices[k];
             let length = edge.length();
             let direction = edge / length;
             self.direction.push(direction);
@@ -161,9 +161,28 @@ impl Placed {
         self.vertices.len()
     }
 
+    /// The corner after corner k (where edge k ends), without a division.
+    #[inline]
+    pub fn next(&self, k: usize) -> usize {
+        if k + 1 == self.corners() {
+            0
+        } else {
+            k + 1
+        }
+    }
+
+    /// The corner before corner k (where edge k - 1 starts), without a division.
+    #[inline]
+    pub fn previous(&self, k: usize) -> usize {
+        if k == 0 {
+            self.corners() - 1
+        } else {
+            k - 1
+        }
+    }
+
     /// The midpoint of edge k.
     pub fn midpoint(&self, k: usize) -> DVec2 {
-        let n = self.corners();
-        0.5 * (self.vertices[k % n] + self.vertices[(k + 1) % n])
+        0.5 * (self.vertices[k] + self.vertices[self.next(k)])
     }
 }

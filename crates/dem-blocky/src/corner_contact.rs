@@ -95,6 +95,7 @@ struct Bounds {
 
 /// The sub-contact of feature `f` (its owner placed as `a`, the other block as `b`), where
 /// it passes the test within `bounds`; gaps down to minus the rounding length.
+#[inline(always)]
 fn test(f: Feature, a: &Placed, b: &Placed, bounds: Bounds) -> Option<CornerContact> {
     let window = a.rounding.min(b.rounding);
     let arc = a.arcs[f.corner as usize];
@@ -214,17 +215,15 @@ pub(crate) fn contacts(
 /// Whether `n` lies between the outward normals of the two edges at corner `k` of `p`, to
 /// within `slack`.
 fn within_span(p: &Placed, k: usize, n: DVec2, slack: f64) -> bool {
-    let m = p.corners();
-    p.normal[(k + m - 1) % m].perp_dot(n) >= -slack && n.perp_dot(p.normal[k]) >= -slack
+    p.normal[p.previous(k)].perp_dot(n) >= -slack && n.perp_dot(p.normal[k]) >= -slack
 }
 
 /// The interval, along `t` from `origin`, covered by corner `k` of `p` and the halves of its
 /// edges whose outward normal has a positive component along `facing`.
 fn corner_reach(p: &Placed, k: usize, facing: DVec2, origin: DVec2, t: DVec2) -> (f64, f64) {
-    let m = p.corners();
     let at = (p.vertices[k] - origin).dot(t);
     let mut reach = (at, at);
-    for edge in [(k + m - 1) % m, k] {
+    for edge in [p.previous(k), k] {
         if p.normal[edge].dot(facing) > 0.0 {
             let s = (p.midpoint(edge) - origin).dot(t);
             reach = (reach.0.min(s), reach.1.max(s));
@@ -245,7 +244,7 @@ fn length(found: &[CornerContact], k: usize, (i, a): (u32, &Placed), (_, b): (u3
             let e = e as usize;
             let (s0, s1) = (
                 (other.vertices[e] - c.point).dot(t),
-                (other.vertices[(e + 1) % other.corners()] - c.point).dot(t),
+                (other.vertices[other.next(e)] - c.point).dot(t),
             );
             (s0.min(s1), s0.max(s1))
         }

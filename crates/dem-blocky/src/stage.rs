@@ -405,11 +405,12 @@ impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
             sums.translational[block.body()] += k;
             sums.rotational[block.body()] += k * block.reach() * block.reach();
         }
+        // The sub-contacts are those of the last search, whose blocks' bodies it listed.
         for c in self.contacts.iter() {
             let (kn, ks) = self.law.stiffness(&self.joint, c.state.as_ref().unwrap_or(&fresh));
             let k = (kn + ks) * c.geometry.length;
             for block in [c.geometry.owner, c.geometry.other] {
-                let body = self.blocks[block as usize].body();
+                let body = self.bodies[block as usize];
                 let arm = c.geometry.point - particles.position()[body];
                 sums.translational[body] += k;
                 sums.rotational[body] += k * arm.length_squared();

@@ -244,4 +244,59 @@ mod tests {
             assert!(((b - a).length() - 0.5).abs() < 1e-12, "{:?}", cut.cracks);
         }
     }
+
+    /// A DFN read from CSV: a through-going joint along y = 2, a trace at x = 1 from y = 1.9
+    /// through the top, and one at x = 3 from y = 0.5 to 1.5. The first two cut the square
+    /// into a lower 4 m x 2 m block and upper ones of 1 m and 3 m width; left are the 0.1 m
+    /// of the second trace below y = 2 and the whole third, 1 m, as cracks of the lower block.
+    #[test]
+    fn a_fracture_network_from_csv_cuts_blocks_and_leaves_its_dead_ends() {
+        let csv = "x,y,angle_deg,length\n# two through, one inside\n2,2,0,inf\n1,3,90,2.2\n3,1,90,1\n";
+        let joints = dem_joints::dfn::read_csv::<D2>(csv).unwrap();
+        let kept = cut(&square(4.0), &joints, DeadEnds::Keep).unwrap();
+        let mut areas: Vec<f64> = kept.blocks.iter().map(Polygon::area).collect();
+        areas.sort_by(f64::total_cmp);
+        assert_eq!(areas.len(), 3);
+        for (a, expected) in areas.iter().zip([2.0, 6.0, 8.0]) {
+            assert!((a - expected).abs() < 1e-12, "{areas:?}");
+        }
+        let lower = kept.blocks.iter().position(|b| (b.area() - 8.0).abs() < 1e-12).unwrap();
+        let mut cracks: Vec<f64> = kept.cracks.iter().map(|c| (c.ends.1 - c.ends.0).length()).collect();
+        cracks.sort_by(f64::total_cmp);
+        assert!(kept.cracks.iter().all(|c| c.block == lower), "{:?}", kept.cracks);
+        assert!(
+            cracks.len() == 2 && (cracks[0] - 0.1).abs() < 1e-12 && (cracks[1] - 1.0).abs() < 1e-12,
+            "{cracks:?}"
+        );
+        let dropped = cut(&square(4.0), &joints, DeadEnds::Drop).unwrap();
+        assert!(dropped.cracks.is_empty() && dropped.blocks == kept.blocks);
+    }
+
+    /// A generated DFN (seeded: 0.3 traces per m^2 over 10 m x 10 m, normals about 30 degrees
+    /// with kappa 5, lengths by a power law between 2 m and 20 m) cuts the square into convex
+    /// blocks that fill it: their areas sum to 100 m^2.
+    #[test]
+    fn a_generated_fracture_network_cuts_convex_blocks_that_fill_the_region() {
+        use dem_joints::{DfnSpec, Orientation, SizeDistribution};
+        let spec = DfnSpec::<D2> {
+            lo: DVec2::ZERO,
+            hi: DVec2::splat(10.0),
+            density: 0.3,
+            orientation: Orientation::Fisher {
+                mean: DVec2::from_angle(30f64.to_radians()),
+                kappa: 5.0,
+            },
+            size: SizeDistribution::PowerLaw {
+                min: 2.0,
+                max: 20.0,
+                exponent: 2.0,
+            },
+            seed: 7,
+        };
+        let joints = spec.generate().unwrap();
+        let cut = cut(&square(10.0), &joints, DeadEnds::Keep).unwrap();
+        assert!(cut.blocks.len() > 5, "{} blocks", cut.blocks.len());
+        assert!((area(&cut) - 100.0).abs() < 1e-9, "{}", area(&cut));
+        assert!(cut.blocks.iter().all(|b| reflex_or_straight(b).is_none()));
+    }
 }

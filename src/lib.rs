@@ -71,6 +71,6 @@ pub mod prelude {
     pub use dem_core::glam::{DVec2, DVec3};
     pub use dem_core::{
         AnchorSpring, AnchorSprings, Body, Dim, Fixity, ForceStage, InputError, Integrator, ParticleDesc, Periodic,
-        Simulation, StepError, TimeStep, Vector, World, WorldConfig, D2, D3,
+        Servo, Simulation, StepError, TimeStep, Vector, World, WorldConfig, D2, D3,
     };
 }

@@ -449,6 +449,55 @@ fn tractions_on_block_faces_press_and_push() {
     assert!(e.relative_closure_error().abs() < 1e-9 && e.work_applied > 0.0, "{e:?}");
 }
 
+/// A servo-controlled platen (PFC's wall servo on a block) pressing a column of two 1 m x
+/// 0.5 m blocks on the base to 1 MPa: the stress on it reaches the target to 1e-9, and it
+/// has come down by the three joints' closures, (3 sigma b + 3 W) / (k_n b), W a block's
+/// weight, to 1e-6; the ledger closes to 1e-4 (7e-5) with the drive's work booked as the
+/// supports' (the platen's kinetic energy and its contacts' work over the half-step before
+/// each change of its velocity; without them 1%). A servo out of range is refused.
+#[test]
+fn a_servo_controlled_block_presses_a_column_to_its_target_stress() {
+    let (mut world, mut stage) = on_a_base(CoulombParams::frictional(1e10, 5e9, 0.5).unwrap(), 0.7);
+    for y in [0.0, 0.5] {
+        stage
+            .add_block(&mut world, &rectangle(-0.5, y, 1.0, 0.5), 2600.0, 0.01)
+            .unwrap();
+    }
+    let platen = stage
+        .add_block(&mut world, &rectangle(-0.5, 1.0, 1.0, 0.2), 2600.0, 0.01)
+        .unwrap();
+    let servo = Servo::<D2> {
+        direction: DVec2::new(0.0, -2.0),
+        area: 1.0,
+        target_stress: 1e6,
+        gain_fraction: 0.5,
+        max_speed: 0.05,
+    };
+    let bad = Servo::<D2> {
+        gain_fraction: 1.5,
+        ..servo
+    };
+    assert!(stage.add_servo(&mut world, platen, bad).is_err());
+    assert!(stage.add_servo(&mut world, 9, servo).is_err());
+    assert!(stage.servos().is_empty());
+    stage.add_servo(&mut world, platen, servo).unwrap();
+    let body = stage.blocks()[platen].body();
+    let mut sim = Simulation::new(world, stage);
+    let y0 = sim.world.particles().position()[body].y;
+    sim.run(20_000).unwrap();
+    let stress = sim.stages.servo_stress(0).unwrap();
+    assert!((stress / 1e6 - 1.0).abs() < 1e-9, "{stress}");
+    let weight = 2600.0 * 0.5 * 9.81;
+    let exact = (3.0 * 1e6 + 3.0 * weight) / 1e10;
+    let down = y0 - sim.world.particles().position()[body].y;
+    assert!((down / exact - 1.0).abs() < 1e-6, "{down} {exact}");
+    let e = sim.world.energy();
+    assert!(
+        e.relative_closure_error().abs() < 1e-4 && e.work_boundary > 0.0,
+        "{e:?}"
+    );
+}
+
 /// A sub-contact's joint state goes with its corner from edge to edge: a wedge pressed tip
 /// down onto a base whose top bends down by 3 degrees at x = 0, dragged along it at constant
 /// speed (held from turning), keeps one sub-contact at its tip from the first edge, over the

@@ -32,8 +32,8 @@ use crate::joint_law::BlockJointLaw;
 use crate::sub_contacts::{Failure, SubContacts, TOUCHING};
 use crate::{BlockError, Polygon};
 use dem_core::{
-    positive, BodyLoad, Fixity, ForceBuffers, ForceStage, InputError, Interaction, Particles, StageContext,
-    StageEnergy, StepError, StiffnessSums, World, D2,
+    positive, BodyLoad, Drive, Fixity, ForceBuffers, ForceStage, InputError, Interaction, Particles, Servo,
+    StageContext, StageEnergy, StepError, StiffnessSums, World, D2,
 };
 use glam::DVec2;
 
@@ -59,6 +59,7 @@ pub struct BlockStage<L: BlockJointLaw> {
     contacts: SubContacts<L::State>,
     friction: f64,
     tractions: Vec<Traction>,
+    servos: Vec<(usize, Servo<D2>)>,
     /// Whether the contacts are an evaluation's (or only found where the blocks start).
     evaluated: bool,
     // Scratch, kept to spare allocations.
@@ -114,6 +115,7 @@ impl<L: BlockJointLaw> BlockStage<L> {
             contacts: SubContacts::default(),
             friction: 0.0,
             tractions: vec![],
+            servos: vec![],
             evaluated: false,
             placed: vec![],
             bodies: vec![],
@@ -244,6 +246,35 @@ impl<L: BlockJointLaw> BlockStage<L> {
             })
         })?;
         Ok(world.set_fixity(b.body(), Fixity::all::<D2>())?)
+    }
+
+    /// Moves block `block` under `servo` ([`dem_core::Servo`], PFC's wall servo): its body is
+    /// fixed (it neither turns nor moves but by the servo), and from the next step on its
+    /// velocity along the servo's direction follows the error of the compressive stress the
+    /// other blocks put on it, -F . d / A, k_n the summed k_n L of its closed sub-contacts.
+    /// Refused, with nothing changed, for a block the stage does not hold or a servo out of
+    /// range.
+    pub fn add_servo(&mut self, world: &mut World<D2>, block: usize, servo: Servo<D2>) -> Result<(), BlockError> {
+        let servo = servo.validate()?;
+        self.fix_block(world, block)?;
+        self.servos.push((block, servo));
+        Ok(())
+    }
+
+    /// The servo-controlled blocks, with their servos.
+    pub fn servos(&self) -> &[(usize, Servo<D2>)] {
+        &self.servos
+    }
+
+    /// The compressive stress the other blocks put on servo `servo` at the last evaluation
+    /// (Pa), -F . d / A.
+    pub fn servo_stress(&self, servo: usize) -> Option<f64> {
+        let &(block, s) = self.servos.get(servo)?;
+        let force = self
+            .loads
+            .get(self.blocks[block].body())
+            .map_or(DVec2::ZERO, |l| l.force);
+        Some(-force.dot(s.direction) / s.area)
     }
 
     /// The blocks.
@@ -384,6 +415,27 @@ impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
         Ok(())
     }
 
+    /// Each servo-controlled block's velocity for the step under way, from the load of the
+    /// evaluation just made ([`BlockStage::add_servo`]).
+    fn drive(&mut self, drive: &mut Drive<'_, D2>, dt: f64) -> Result<(), StepError> {
+        for (k, &(block, servo)) in self.servos.iter().enumerate() {
+            let stiffness: f64 = self
+                .contacts
+                .iter()
+                .filter(|c| c.geometry.owner as usize == block || c.geometry.other as usize == block)
+                .filter_map(|c| {
+                    c.state
+                        .as_ref()
+                        .map(|s| self.law.stiffness(&self.joint, s).0 * c.geometry.length)
+                })
+                .sum();
+            let stress = self.servo_stress(k).unwrap_or(0.0);
+            let velocity = servo.direction * servo.speed(stress, stiffness, 0.0, dt);
+            drive.set_velocity(self.blocks[block].body(), velocity)?;
+        }
+        Ok(())
+    }
+
     fn add_stiffness(&mut self, particles: &Particles<D2>, sums: &mut StiffnessSums) {
         // Before the first evaluation: the sub-contacts where the blocks start (where they
         // cannot go on, the first evaluation says why).
@@ -405,12 +457,11 @@ impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
             sums.translational[block.body()] += k;
             sums.rotational[block.body()] += k * block.reach() * block.reach();
         }
-        // The sub-contacts are those of the last search, whose blocks' bodies it listed.
         for c in self.contacts.iter() {
             let (kn, ks) = self.law.stiffness(&self.joint, c.state.as_ref().unwrap_or(&fresh));
             let k = (kn + ks) * c.geometry.length;
             for block in [c.geometry.owner, c.geometry.other] {
-                let body = self.bodies[block as usize];
+                let body = self.blocks[block as usize].body();
                 let arm = c.geometry.point - particles.position()[body];
                 sums.translational[body] += k;
                 sums.rotational[body] += k * arm.length_squared();
@@ -454,6 +505,13 @@ impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
 
     fn check_consistency(&self, particles: &Particles<D2>) -> Result<(), InputError> {
         let n = self.blocks.len() as u32;
+        if let Some(&(block, _)) = self.servos.iter().find(|s| s.0 >= self.blocks.len()) {
+            return Err(InputError::Stage {
+                stage: "blocks",
+                item: format!("servo of block {block}"),
+                problem: format!("there are {n} blocks"),
+            });
+        }
         if let Some(t) = self.tractions.iter().find(|t| !self.has_edge(t.block, t.edge)) {
             return Err(InputError::Stage {
                 stage: "blocks",

@@ -5,50 +5,13 @@
 //! with c the wall's pivot (c0 at creation, moving with the wall's translation) and q its
 //! orientation; the wall's material velocity at x is v + w x (x - c).
 //!
-//! Servo (PFC's wall servo, Itasca PFC manual "servo-controlled walls"): each step the wall's
-//! speed along its loading direction d is set to v = G (sigma_target - sigma), with
-//! sigma = -F . d / A the compressive stress the particles put on it and
-//! G = alpha A / (k_n dt + c_n), k_n the summed normal stiffness of its contacts and c_n their
-//! summed normal dashpot coefficients. Then one step changes the stress by at most
-//! (k_n dt + c_n) v / A = alpha (sigma_target - sigma): the error shrinks by the factor
-//! (1 - alpha) per step whatever the number of contacts, stable for 0 < alpha < 1. (Without
-//! the c_n term a stiff dashpot turns the servo into an oscillator.)
-//! Without contacts the wall approaches at the maximum speed (it stays where it is when its
-//! target is zero).
+//! A wall may move under a servo ([`dem_core::Servo`], PFC's wall servo): each step its
+//! speed along the loading direction follows the error of the compressive stress the
+//! particles put on it, k_n and c_n the summed normal stiffness and dashpot coefficients of
+//! its contacts.
 
 use crate::wall::{wall_distance, WallDim};
-use dem_core::{finite_vector, non_negative, open_fraction, positive, Dim, InputError, Vector};
-
-/// Servo settings of a wall.
-#[derive(Copy, Clone, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-#[cfg_attr(feature = "serde", serde(bound = ""))]
-pub struct Servo<D: Dim> {
-    /// Unit loading direction: the way the wall moves to compress the sample.
-    pub direction: D::Vector,
-    /// Area over which the stress is measured (m^2; 2D: length x unit thickness).
-    pub area: f64,
-    /// Target compressive stress (Pa), >= 0.
-    pub target_stress: f64,
-    /// Fraction alpha of the stress error corrected per step, in (0, 1); PFC uses 0.5.
-    pub gain_fraction: f64,
-    /// Largest wall speed (m/s), > 0.
-    pub max_speed: f64,
-}
-
-impl<D: Dim> Servo<D> {
-    /// Checks the values; the direction is normalised.
-    pub fn validate(mut self) -> Result<Self, InputError> {
-        finite_vector("servo direction", self.direction)?;
-        let len = positive("servo direction length", self.direction.norm())?;
-        self.direction = self.direction * (1.0 / len);
-        positive("servo area", self.area)?;
-        non_negative("servo target stress", self.target_stress)?;
-        positive("servo max speed", self.max_speed)?;
-        open_fraction("servo gain fraction", self.gain_fraction)?;
-        Ok(self)
-    }
-}
+use dem_core::{finite_vector, InputError, Servo, Vector};
 
 /// A wall: shape, material, pose, motion and the load on it.
 #[derive(Clone, Debug)]
@@ -228,15 +191,7 @@ impl<D: WallDim> Boundary<D> {
     /// Sets the servo's velocity for the next step from the load just computed.
     pub(crate) fn update_servo(&mut self, dt: f64) {
         let Some(s) = self.servo else { return };
-        let error = s.target_stress - self.stress(s.direction, s.area);
-        let speed = if self.normal_stiffness > 0.0 {
-            s.gain_fraction * s.area / (self.normal_stiffness * dt + self.normal_damping) * error
-        } else if error != 0.0 {
-            s.max_speed * error.signum()
-        } else {
-            // Nothing to correct (a zero target and no contact): the wall stays.
-            0.0
-        };
-        self.velocity = s.direction * speed.clamp(-s.max_speed, s.max_speed);
+        let stress = self.stress(s.direction, s.area);
+        self.velocity = s.direction * s.speed(stress, self.normal_stiffness, self.normal_damping, dt);
     }
 }

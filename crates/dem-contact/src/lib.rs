@@ -47,8 +47,9 @@ mod table;
 mod wall;
 mod wall_pairs;
 
-pub use boundary::{Boundary, Servo};
+pub use boundary::Boundary;
 pub use dashpot::Dashpot;
+pub use dem_core::Servo;
 pub use filter::{AllPairs, PairFilter};
 pub use hertz::{ElasticMaterial, HertzMindlin, HertzParams};
 pub use law::{

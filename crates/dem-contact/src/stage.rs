@@ -8,7 +8,7 @@
 //! tree). Each step every candidate is tested for overlap, and touching pairs go through the
 //! law with their state; a pair that separates loses its state.
 
-use crate::boundary::{Boundary, Servo};
+use crate::boundary::Boundary;
 use crate::filter::{AllPairs, PairFilter};
 use crate::kernel::{extrapolation_factor, Deferred, PairKernel};
 use crate::law::ContactLaw;
@@ -18,6 +18,7 @@ use crate::wall::WallDim;
 use crate::wall_pairs::{add_wall_terms, WallPass, WallTerm};
 use dem_core::grid::CellGrid;
 use dem_core::shards::Shards;
+use dem_core::Servo;
 use dem_core::{
     positive, ForceBuffers, ForceStage, InputError, Interaction, Particles, Periodic, Renumbering, StageContext,
     StageEnergy, StepError, StiffnessSums, Vector,

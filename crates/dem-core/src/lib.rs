@@ -107,6 +107,7 @@ pub mod lanes;
 mod particles;
 pub mod periodic;
 mod renumber;
+mod servo;
 pub mod shards;
 mod spring;
 mod stage;
@@ -127,8 +128,9 @@ pub use interaction::Interaction;
 pub use particles::{Fixity, ParticleDesc, Particles};
 pub use periodic::{Period, Periodic};
 pub use renumber::Renumbering;
+pub use servo::Servo;
 pub use spring::{AnchorSpring, AnchorSprings};
-pub use stage::{BodyLoad, ForceBuffers, ForceStage, MotionContext, StageContext, StageEnergy};
+pub use stage::{BodyLoad, Drive, ForceBuffers, ForceStage, MotionContext, StageContext, StageEnergy};
 pub use timestep::{critical_time_step, damped_step, StiffnessSums, TimeStep, DEFAULT_SAFETY};
 pub use world::{Simulation, UnbalancedForce, World, WorldConfig};
 

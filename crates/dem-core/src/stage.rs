@@ -116,6 +116,47 @@ pub struct MotionContext<'a, D: Dim> {
     pub time: f64,
 }
 
+/// The velocities a stage drives ([`ForceStage::drive`]): a driven body moves over the step
+/// at the velocity set along its fixed translational degrees of freedom (its free ones
+/// follow the forces). The ledger books what the drive supplies as a boundary's work: the
+/// kinetic energy it gives the body, and the stages' work on the fixed degrees of freedom
+/// over the half-step before the change at the velocity before it.
+pub struct Drive<'a, D: Dim> {
+    pub(crate) velocity: &'a mut [D::Vector],
+    pub(crate) fixity: &'a [crate::Fixity],
+    /// The bodies driven this step, with their velocities before.
+    pub(crate) changes: &'a mut Vec<(usize, D::Vector)>,
+}
+
+impl<D: Dim> Drive<'_, D> {
+    /// Body `i`'s velocity now (m/s), if the world has it.
+    pub fn velocity(&self, i: usize) -> Option<D::Vector> {
+        self.velocity.get(i).copied()
+    }
+
+    /// Sets body `i`'s velocity along its fixed translational degrees of freedom to those
+    /// components of `v` (m/s). Refused for a body the world does not have or a velocity
+    /// that is not finite.
+    pub fn set_velocity(&mut self, i: usize, v: D::Vector) -> Result<(), crate::InputError> {
+        crate::finite_vector("driven velocity", v)?;
+        let (Some(&old), Some(&fixity)) = (self.velocity.get(i), self.fixity.get(i)) else {
+            return Err(crate::InputError::NoSuchParticle {
+                index: i,
+                count: self.velocity.len(),
+            });
+        };
+        let mut new = old;
+        for k in (0..D::DIM).filter(|&k| fixity.is_fixed(k)) {
+            new.set(k, v.get(k));
+        }
+        if !self.changes.iter().any(|c| c.0 == i) {
+            self.changes.push((i, old));
+        }
+        self.velocity[i] = new;
+        Ok(())
+    }
+}
+
 /// The energy account of a stage (J; 2D: per unit thickness).
 #[derive(Copy, Clone, Debug, Default, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
@@ -156,6 +197,14 @@ pub trait ForceStage<D: Dim> {
     /// it will produce.
     fn add_stiffness(&mut self, particles: &Particles<D>, sums: &mut StiffnessSums) {
         let _ = (particles, sums);
+    }
+
+    /// Sets the velocities of the bodies the stage drives (a servo-controlled block), once a
+    /// step after its evaluation and before the law of motion ([`Drive`]); `dt` is the step
+    /// under way (s). The default drives none.
+    fn drive(&mut self, drive: &mut Drive<'_, D>, dt: f64) -> Result<(), StepError> {
+        let _ = (drive, dt);
+        Ok(())
     }
 
     /// Called once a step, after the bodies have moved, before the next evaluation: for what
@@ -270,6 +319,12 @@ macro_rules! tuple_stage {
             }
             fn zeroes_forces(&self) -> bool {
                 self.0.zeroes_forces()
+            }
+            #[allow(non_snake_case)]
+            fn drive(&mut self, drive: &mut Drive<'_, D>, dt: f64) -> Result<(), StepError> {
+                let ($($name,)+) = self;
+                $($name.drive(drive, dt)?;)+
+                Ok(())
             }
             #[allow(non_snake_case)]
             fn after_motion(&mut self, ctx: &MotionContext<'_, D>) -> Result<(), StepError> {

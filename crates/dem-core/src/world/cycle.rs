@@ -109,7 +109,14 @@ impl<D: Dim> World<D> {
         };
         let r = stages.accumulate(&ctx, &mut self.forces);
         self.moved = 0.0;
-        r
+        r?;
+        self.driven.clear();
+        let mut drive = crate::Drive {
+            velocity: &mut self.particles.velocity,
+            fixity: &self.particles.fixity,
+            changes: &mut self.driven,
+        };
+        stages.drive(&mut drive, self.dt)
     }
 
     fn pass_params(&self, pass: Pass) -> PassParams<D> {
@@ -170,6 +177,21 @@ impl<D: Dim> World<D> {
         Ok(sums)
     }
 
+    /// The step's sums with what the stages' drive supplied ([`crate::Drive`]): the pass
+    /// booked the stages' force f on a driven body's fixed degrees of freedom at the new
+    /// velocity v over both half-steps, the first of which it crossed at the old one, u (a
+    /// term dt/2 f . (u - v)); and the drive gave it m (v^2 - u^2) / 2 of kinetic energy.
+    /// Both are the supports' work, minus the stages' work on the fixed degrees of freedom.
+    fn with_drive(&self, sums: &StepSums) -> StepSums {
+        let mut sums = *sums;
+        let p = &self.particles;
+        for &(i, old) in &self.driven {
+            let (new, m, f) = (p.velocity[i], p.mass[i], self.forces.force[i]);
+            sums.stages_on_fixed.0 += 0.5 * self.dt * f.dot(old - new) - 0.5 * m * (new.dot(new) - old.dot(old));
+        }
+        sums
+    }
+
     fn book<S: ForceStage<D>>(&mut self, sums: &StepSums, stages: &mut S) -> Result<(), StepError> {
         if !self.config.track_energy {
             return Ok(());
@@ -177,7 +199,8 @@ impl<D: Dim> World<D> {
         let stage: StageEnergy = stages.energy();
         self.energy_terms.clear();
         stages.energy_terms(&mut self.energy_terms);
-        let r = self.ledger.book(sums, stage, NamedSums::of(&self.energy_terms));
+        let sums = self.with_drive(sums);
+        let r = self.ledger.book(&sums, stage, NamedSums::of(&self.energy_terms));
         let energy = r.kinetic_half_step + r.strain + r.named_stored;
         let budget = self.ledger.budget_half_step;
         let scale = self

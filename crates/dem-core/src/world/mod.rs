@@ -55,6 +55,10 @@ pub struct World<D: Dim> {
     /// The stages' named energy terms, gathered at each booking.
     #[cfg_attr(feature = "serde", serde(skip))]
     energy_terms: Vec<EnergyTerm>,
+    /// The bodies the stages drove this step, with their velocities before
+    /// ([`crate::Drive`]).
+    #[cfg_attr(feature = "serde", serde(skip))]
+    driven: Vec<(usize, D::Vector)>,
 }
 
 impl<D: Dim> World<D> {
@@ -80,6 +84,7 @@ impl<D: Dim> World<D> {
             moved: f64::INFINITY,
             stiffness: StiffnessSums::default(),
             energy_terms: Vec::new(),
+            driven: Vec::new(),
         })
     }
 

@@ -303,15 +303,20 @@ impl<L: BlockJointLaw> BlockStage<L> {
         Ok(())
     }
 
-    /// Places every block where its body is in `particles`, and lists the blocks' bodies.
+    /// Places every block where its body is in `particles`.
     fn place(&mut self, particles: &Particles<D2>) {
+        self.list_bodies();
         self.placed.resize_with(self.blocks.len(), Placed::default);
-        self.bodies.clear();
         for (block, placed) in self.blocks.iter().zip(&mut self.placed) {
             let b = block.body();
             placed.place(block, particles.position()[b], particles.rotation()[b]);
-            self.bodies.push(b);
         }
+    }
+
+    /// Lists the bodies of blocks added since the last listing (a block keeps its body).
+    fn list_bodies(&mut self) {
+        let listed = self.bodies.len();
+        self.bodies.extend(self.blocks[listed..].iter().map(Block::body));
     }
 
     /// Places the blocks and finds their sub-contacts ([`SubContacts::update`]).
@@ -457,11 +462,12 @@ impl<L: BlockJointLaw> ForceStage<D2> for BlockStage<L> {
             sums.translational[block.body()] += k;
             sums.rotational[block.body()] += k * block.reach() * block.reach();
         }
+        self.list_bodies();
         for c in self.contacts.iter() {
             let (kn, ks) = self.law.stiffness(&self.joint, c.state.as_ref().unwrap_or(&fresh));
             let k = (kn + ks) * c.geometry.length;
             for block in [c.geometry.owner, c.geometry.other] {
-                let body = self.blocks[block as usize].body();
+                let body = self.bodies[block as usize];
                 let arm = c.geometry.point - particles.position()[body];
                 sums.translational[body] += k;
                 sums.rotational[body] += k * arm.length_squared();

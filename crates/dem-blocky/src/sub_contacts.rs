@@ -9,7 +9,10 @@
 //! corner. A slot holds its sub-contact in place while the corner touches, so that between
 //! searches the sub-contacts are found by testing each slot's features
 //! ([`crate::corner_contact`]) and nothing is sorted or merged; a search hands each touching
-//! sub-contact to the new slot of its corner.
+//! sub-contact to the new slot of its corner. The slots are cut by the shards of their pairs'
+//! first bodies (`dem_core::shards`): the pairs are updated, and the joint law evaluated and
+//! its loads summed, shard by shard, on rayon's threads with dem-core's `parallel` feature,
+//! with the same bits on any number of threads.
 //!
 //! - A sub-contact is known by its corner and the other block, so that its state goes with
 //!   it as the corner slides from one edge onto the next, or onto the other block's corner;

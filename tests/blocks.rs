@@ -300,6 +300,31 @@ fn a_block_scene_restarts_and_runs_the_same_on_any_thread_count() {
     assert!(save(&run(2, 600)).unwrap() == whole, "two threads changed the run");
 }
 
+/// Threads across shards: a brick wall of about 5100 blocks (two shards of bodies, so that
+/// the pairs cross from one to the other and two threads take a shard each) runs 50 steps to
+/// the same restart bytes on one and on two threads, and the same bytes again saved after 25,
+/// loaded and run 25.
+#[cfg(feature = "serde")]
+#[test]
+#[ignore = "heavy: 5100 blocks (CI runs it in release)"]
+fn a_block_mass_of_two_shards_runs_the_same_on_any_thread_count() {
+    use dem::restart::{load_simulation, save};
+    let run = |threads: usize, steps: u64| {
+        dem::parallel::with_threads(threads, || {
+            let mut sim = dem::scenes::brick_wall(100, 51).unwrap();
+            sim.run(steps).unwrap();
+            sim
+        })
+        .unwrap()
+    };
+    let whole = save(&run(1, 50)).unwrap();
+    assert!(save(&run(2, 50)).unwrap() == whole, "two threads changed the run");
+    let mut half = load_simulation::<D2, BlockStage<CoulombSlip>>(&save(&run(2, 25)).unwrap()).unwrap();
+    assert!(half.world.particles().len() >= 5000);
+    dem::parallel::with_threads(2, || half.run(25)).unwrap().unwrap();
+    assert!(save(&half).unwrap() == whole, "restart changed the run");
+}
+
 /// A plane failure by friction reduction: a wedge on one joint through the toe of a 60-degree
 /// slope, dipping 35 degrees, friction 40 degrees: its factor of safety within 2e-3 of the
 /// limit equilibrium's tan(40) / tan(35) = 1.19836.

@@ -73,6 +73,9 @@ pub struct BlockStage<L: BlockJointLaw> {
     touching: Vec<bool>,
 }
 
+/// Blocks placed per task.
+const PLACED_RUN: usize = 2048;
+
 impl<L: BlockJointLaw + dem_core::FormatName> dem_core::FormatName for BlockStage<L> {
     /// `blocks<coulomb-slip>`.
     fn format_name() -> String {
@@ -303,14 +306,22 @@ impl<L: BlockJointLaw> BlockStage<L> {
         Ok(())
     }
 
-    /// Places every block where its body is in `particles`.
+    /// Places every block where its body is in `particles`, in runs of blocks on rayon's
+    /// threads with dem-core's `parallel` feature.
     fn place(&mut self, particles: &Particles<D2>) {
         self.list_bodies();
         self.placed.resize_with(self.blocks.len(), Placed::default);
-        for (block, placed) in self.blocks.iter().zip(&mut self.placed) {
-            let b = block.body();
-            placed.place(block, particles.position()[b], particles.rotation()[b]);
-        }
+        let mut runs: Vec<_> = self
+            .blocks
+            .chunks(PLACED_RUN)
+            .zip(self.placed.chunks_mut(PLACED_RUN))
+            .collect();
+        dem_core::shards::for_each_part(&mut runs, |(blocks, placed)| {
+            for (block, placed) in blocks.iter().zip(placed.iter_mut()) {
+                let b = block.body();
+                placed.place(block, particles.position()[b], particles.rotation()[b]);
+            }
+        });
     }
 
     /// Lists the bodies of blocks added since the last listing (a block keeps its body).

@@ -278,51 +278,45 @@ fn a_brick_wall_cut_by_two_joint_sets_stands_on_its_base() {
     assert!((-carried / weight - 1.0).abs() < 1e-6, "{carried} {weight}");
 }
 
-/// Restart and threads: the brick wall run 600 steps equals it run 300, saved, loaded and run
-/// 300 (the block stage's search made anew after loading finds the same sub-contacts), and
-/// runs to the same bytes on one and on two threads.
+/// A brick wall of `columns` x `rows` run `steps` on one thread, saved, and the same run on
+/// two threads and, saved half-way on one thread, loaded and run on two: the same restart
+/// bytes (the block stage's search made anew after loading finds the same sub-contacts).
 #[cfg(feature = "serde")]
-#[test]
-fn a_block_scene_restarts_and_runs_the_same_on_any_thread_count() {
+fn runs_the_same_on_threads_and_across_a_restart(columns: usize, rows: usize, steps: u64) {
     use dem::restart::{load_simulation, save};
     let run = |threads: usize, steps: u64| {
         dem::parallel::with_threads(threads, || {
-            let mut sim = dem::scenes::brick_wall(6, 4).unwrap();
+            let mut sim = dem::scenes::brick_wall(columns, rows).unwrap();
             sim.run(steps).unwrap();
             sim
         })
         .unwrap()
     };
-    let whole = save(&run(1, 600)).unwrap();
-    let mut half = load_simulation::<D2, BlockStage<CoulombSlip>>(&save(&run(1, 300)).unwrap()).unwrap();
-    half.run(300).unwrap();
+    let whole = save(&run(1, steps)).unwrap();
+    assert!(save(&run(2, steps)).unwrap() == whole, "two threads changed the run");
+    let half = save(&run(1, steps / 2)).unwrap();
+    let mut half = load_simulation::<D2, BlockStage<CoulombSlip>>(&half).unwrap();
+    dem::parallel::with_threads(2, || half.run(steps - steps / 2))
+        .unwrap()
+        .unwrap();
     assert!(save(&half).unwrap() == whole, "restart changed the run");
-    assert!(save(&run(2, 600)).unwrap() == whole, "two threads changed the run");
 }
 
-/// Threads across shards: a brick wall of about 5100 blocks (two shards of bodies, so that
-/// the pairs cross from one to the other and two threads take a shard each) runs 50 steps to
-/// the same restart bytes on one and on two threads, and the same bytes again saved after 25,
-/// loaded and run 25.
+/// Restart and threads: a 6 x 4 brick wall, 600 steps (its bodies one shard).
+#[cfg(feature = "serde")]
+#[test]
+fn a_block_scene_restarts_and_runs_the_same_on_any_thread_count() {
+    runs_the_same_on_threads_and_across_a_restart(6, 4, 600);
+}
+
+/// Threads across shards: a brick wall of about 5100 blocks, two shards of bodies, so that
+/// the pairs cross from one to the other and two threads take a shard each, 50 steps.
 #[cfg(feature = "serde")]
 #[test]
 #[ignore = "heavy: 5100 blocks (CI runs it in release)"]
 fn a_block_mass_of_two_shards_runs_the_same_on_any_thread_count() {
-    use dem::restart::{load_simulation, save};
-    let run = |threads: usize, steps: u64| {
-        dem::parallel::with_threads(threads, || {
-            let mut sim = dem::scenes::brick_wall(100, 51).unwrap();
-            sim.run(steps).unwrap();
-            sim
-        })
-        .unwrap()
-    };
-    let whole = save(&run(1, 50)).unwrap();
-    assert!(save(&run(2, 50)).unwrap() == whole, "two threads changed the run");
-    let mut half = load_simulation::<D2, BlockStage<CoulombSlip>>(&save(&run(2, 25)).unwrap()).unwrap();
-    assert!(half.world.particles().len() >= 5000);
-    dem::parallel::with_threads(2, || half.run(25)).unwrap().unwrap();
-    assert!(save(&half).unwrap() == whole, "restart changed the run");
+    assert!(dem::scenes::brick_wall(100, 51).unwrap().world.particles().len() >= 5000);
+    runs_the_same_on_threads_and_across_a_restart(100, 51, 50);
 }
 
 /// A plane failure by friction reduction: a wedge on one joint through the toe of a 60-degree

@@ -277,7 +277,7 @@ impl<L: BlockJointLaw> BlockStage<L> {
             .loads
             .get(self.blocks[block].body())
             .map_or(DVec2::ZERO, |l| l.force);
-        Some(-force.dot(s.direction) / s.area)
+        Some(s.stress(force))
     }
 
     /// The blocks.
@@ -336,9 +336,7 @@ impl<L: BlockJointLaw> BlockStage<L> {
         let bodies = (&self.bodies[..], particles.len());
         self.contacts.update(&self.blocks, bodies, &self.placed, self.tolerance)
     }
-}
 
-impl<L: BlockJointLaw> BlockStage<L> {
     /// The error of a step at which the sub-contacts cannot go on.
     fn failed(&self, step: u64, p: &Particles<D2>, failure: Failure<L::State>) -> StepError {
         match failure {

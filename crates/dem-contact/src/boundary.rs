@@ -191,7 +191,7 @@ impl<D: WallDim> Boundary<D> {
     /// Sets the servo's velocity for the next step from the load just computed.
     pub(crate) fn update_servo(&mut self, dt: f64) {
         let Some(s) = self.servo else { return };
-        let stress = self.stress(s.direction, s.area);
+        let stress = s.stress(self.force);
         self.velocity = s.direction * s.speed(stress, self.normal_stiffness, self.normal_damping, dt);
     }
 }

@@ -41,6 +41,12 @@ impl<D: Dim> Servo<D> {
         Ok(self)
     }
 
+    /// The compressive stress (Pa) of the force `force` the bodies put on the boundary:
+    /// -F . d / A.
+    pub fn stress(&self, force: D::Vector) -> f64 {
+        -force.dot(self.direction) / self.area
+    }
+
     /// The speed along the direction for the next step (m/s, within the largest speed) at the
     /// compressive `stress` (Pa) the bodies put on the boundary now, its contacts' summed
     /// normal `stiffness` (N/m) and `damping` (N s/m), and the step `dt` (s).

@@ -129,11 +129,6 @@ pub struct Drive<'a, D: Dim> {
 }
 
 impl<D: Dim> Drive<'_, D> {
-    /// Body `i`'s velocity now (m/s), if the world has it.
-    pub fn velocity(&self, i: usize) -> Option<D::Vector> {
-        self.velocity.get(i).copied()
-    }
-
     /// Sets body `i`'s velocity along its fixed translational degrees of freedom to those
     /// components of `v` (m/s). Refused for a body the world does not have or a velocity
     /// that is not finite.
